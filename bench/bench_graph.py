@@ -34,7 +34,7 @@ from lingp_mpc_ros.cli import main as lingp  # noqa: E402
 from lingp_mpc_ros.experiments.runner import run_flight  # noqa: E402
 from lingp_mpc_ros.gp.model import GPModel  # noqa: E402
 from tests.harness import RosGraph  # noqa: E402
-from tests.nodes.graph import LOWER, UPPER, mission_plan, start_graph  # noqa: E402
+from tests.nodes.graph import FLY, LOWER, UPPER, mission_plan, start_graph  # noqa: E402
 
 
 def stamped_publish_times(bag: Path, topic: str) -> dict[int, int]:
@@ -75,8 +75,9 @@ def main() -> None:
         odom = stamped_publish_times(bag, f"/{LOWER}/odom")
         cmd = stamped_publish_times(bag, f"/{LOWER}/cmd_motors")
         upper_cmd = stamped_publish_times(bag, f"/{UPPER}/cmd_position")
-        # The flight proper: from the first tick the controllers answered to the planned end.
-        t_first = min(cmd)
+        # The flight proper: from the tick after the first answered one (tick 0's /clock goes out
+        # at start-up, seconds before the mission releases the controllers) to the planned end.
+        t_first = sorted(cmd)[1]
         t_last = min(max(cmd), int(plan.duration_s * 1e9))
         sim_s = (t_last - t_first) * 1e-9
         wall_s = (clock[t_last] - clock[t_first]) * 1e-9
@@ -86,10 +87,14 @@ def main() -> None:
         # Bridge turnaround: last answer of tick k -> /clock of tick k+1 (stepping and publishing).
         turnaround_ms = np.array([(clock[b] - max(cmd.get(a, 0), upper_cmd.get(a, 0))) * 1e-6
                                   for a, b in zip(ticks[:-1], ticks[1:]) if a in cmd and a in upper_cmd])
+        tick_ms = np.diff([clock[k] for k in ticks]) * 1e-6
+        on_lingp = np.array([k % round(1e9 / FLY.linearizer.rate_hz) == 0 for k in ticks[:-1]])
     graph_rtf = sim_s / wall_s
     print(f"in-process runner (baseline): {inproc_rtf:.2f}x real time")
     print(f"graph, lockstep, 2 drones at 100 Hz: {graph_rtf:.2f}x real time ({sim_s:.2f} s sim in {wall_s:.2f} s); "
           f"{graph_rtf / inproc_rtf:.3f} of the baseline   [target >= 2x]")
+    print(f"wall time per tick: mean {tick_ms.mean():.2f} ms, median {np.median(tick_ms):.2f} ms; "
+          f"ticks with a new LinGP {tick_ms[on_lingp].mean():.2f} ms, the others {tick_ms[~on_lingp].mean():.2f} ms")
     print(f"odom -> cmd_motors latency: median {np.median(latency_ms):.3f} ms, p95 {np.percentile(latency_ms, 95):.3f} ms "
           f"over {latency_ms.size} ticks   [target median <= 2 ms]")
     print(f"  upper drone (PID setpoint) odom -> cmd_position: median {np.median(upper_ms):.3f} ms; "

@@ -17,6 +17,8 @@
     drones: [cf1, cf2]         # drones whose odometry, commands and poses are collected
     initial_model: ""          # .npz model to publish at start ("" = none until the first refit)
     refit_period_s: 0.0        # sim time between automatic refits (0 = only on /gp/refit)
+    callback_batch_period_s: 0.02  # off the lockstep's critical path: wake at most this often (wall s), take all that arrived (0 = every message)
+    niceness: 10               # added to the process's nice value (0..19): the bridge and the controllers get the CPU first
 /mission:
   ros__parameters:
     phases: [collect, "swap:linmpc", "swap:linmpc_lingp"]   # kind[:controller of the lower drone], flown in order
@@ -26,6 +28,8 @@
     refit_after_collect: true  # call /gp/refit after a collect phase and wait for the model
     recorder_node: recorder    # wait (up to recorder_wait_s) until this node records every topic ("" = do not wait)
     recorder_wait_s: 30.0
+    callback_batch_period_s: 0.02  # as /gp_force_estimator
+    niceness: 10
 /episode_runner:             # serves /bo/run_episode: flies bo_supervisor's pass-through episodes through the graph
   ros__parameters:
     episode_service: /bo/run_episode

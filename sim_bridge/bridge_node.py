@@ -197,14 +197,17 @@ class SimBridge(Node):
         self._publish_state(result.t_s, result.states, result.estimates, result.mocap, result)
 
     def _publish_state(self, t_s, states, estimates, mocap, result: StepResult | None) -> None:
+        # /clock first (the recorder's log time), then what the controllers answer (odometry),
+        # then the rest: each publish costs ~0.1-0.3 ms, and the lockstep waits on the answers.
         self._clock_pub.publish(fill_ros_message(Clock(), clock_msg(t_s)))
-        for sample in mocap:
-            pose = pose_msg(sample.stamp_s, sample.position_m, sample.quaternion_xyzw)
-            self._pose_pubs[sample.drone].publish(fill_ros_message(PoseStamped(), pose))
         for i, n in enumerate(self.names):
             odom = odometry_msg(t_s, n, estimates.position_m[i], estimates.quaternion_xyzw[i],
                                 estimates.velocity_mps[i], estimates.angular_velocity_body_radps[i])
             self._odom_pubs[n].publish(fill_ros_message(Odometry(), odom))
+        for sample in mocap:
+            pose = pose_msg(sample.stamp_s, sample.position_m, sample.quaternion_xyzw)
+            self._pose_pubs[sample.drone].publish(fill_ros_message(PoseStamped(), pose))
+        for i, n in enumerate(self.names):
             self._status_pubs[n].publish(self._status(n, i, t_s, result))
 
     def _status(self, name: str, i: int, t_s: float, result: StepResult | None) -> VehicleStatus:

@@ -2,17 +2,21 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import os
 import sys
+import time
 from typing import Callable, Sequence
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
+from rclpy.executors import (
+    Executor, ExternalShutdownException, MultiThreadedExecutor, ShutdownException, SingleThreadedExecutor, TimeoutException,
+)
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-from lingp_mpc_ros.errors import LingpError
+from lingp_mpc_ros.errors import LingpError, ParameterError
 
 
 #: Topics every node has; not data of the experiment (not replayed, not awaited in the recorder).
@@ -56,12 +60,83 @@ def qos_matching_publishers(node: Node, topic: str, depth: int = 1000) -> QoSPro
     )
 
 
+@dataclasses.dataclass(frozen=True)
+class BackgroundSettings:
+    """How a node off the lockstep's critical path (recorder, estimator, mission) is run.
+
+    Attributes
+    ----------
+    batch_period_s
+        Wall time slept between wake-ups, after which everything that arrived is handled
+        (0 = wake for every message). rclpy's executor pays ~0.4 ms per wake-up (it rebuilds
+        its wait set), so a node with many messages per tick costs a fraction of the CPU this
+        way. Messages wait in the subscription queues meanwhile; none is lost as long as a
+        queue holds ``batch_period_s`` worth of them.
+    niceness
+        Added to the process's nice value (0..19): on a loaded machine the bridge and the
+        controllers, which the lockstep waits on, get the CPU first.
+    """
+
+    batch_period_s: float
+    niceness: int
+
+
+def declare_background(node: Node) -> BackgroundSettings:
+    """Declare and check the parameters ``callback_batch_period_s`` and ``niceness`` of ``node``."""
+    settings = BackgroundSettings(float(node.declare_parameter("callback_batch_period_s", 0.02).value),
+                                  int(node.declare_parameter("niceness", 10).value))
+    name = node.get_name()
+    if not settings.batch_period_s >= 0.0:
+        raise ParameterError(f"{name}: parameter callback_batch_period_s={settings.batch_period_s!r}: "
+                             "expected >= 0 s (0 = wake for every message)")
+    if not 0 <= settings.niceness <= 19:
+        raise ParameterError(f"{name}: parameter niceness={settings.niceness!r}: expected 0..19 (0 = unchanged)")
+    return settings
+
+
+def spin_in_background(executor: Executor, settings: BackgroundSettings, until: Callable[[], bool] = lambda: False) -> None:
+    """Run ``executor``'s callbacks as ``settings`` say until the context shuts down or ``until()``."""
+    if settings.niceness:
+        os.nice(settings.niceness)
+    context = executor.context
+    while context.ok() and not until():
+        if settings.batch_period_s <= 0.0:
+            executor.spin_once(timeout_sec=0.1)
+            continue
+        time.sleep(settings.batch_period_s)
+        _run_ready_callbacks(executor)
+
+
+def _run_ready_callbacks(executor: Executor) -> None:
+    """Run callbacks until a wait finds nothing ready (one wait takes one message per subscription)."""
+    ran = 0
+    while True:
+        try:
+            handler, _, _ = executor.wait_for_ready_callbacks(timeout_sec=0.0)
+        except TimeoutException:
+            if ran == 0:
+                return
+            ran = 0
+            continue
+        except ShutdownException:
+            return
+        except Exception:
+            if not executor.context.ok():
+                return  # SIGINT/SIGTERM shut the context down between two waits
+            raise
+        ran += 1
+        handler()
+        if handler.exception() is not None:
+            raise handler.exception()
+
+
 def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None, threads: int = 1) -> int:
     """Create a node, spin it until SIGINT/SIGTERM, then let it finish cleanly.
 
     Nodes that hold resources define ``close()``; it runs on every exit path so that,
     e.g., the recorder always writes its MCAP summary. ``threads > 1`` spins a
-    multi-threaded executor (for services that wait on background work).
+    multi-threaded executor (for services that wait on background work); a node with
+    ``background`` settings (:func:`declare_background`) is run by :func:`spin_in_background`.
     """
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     rclpy.init(args=list(sys.argv if args is None else args))
@@ -71,7 +146,11 @@ def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None, t
         node = make_node()
         executor = MultiThreadedExecutor(num_threads=threads) if threads > 1 else SingleThreadedExecutor()
         executor.add_node(node)
-        executor.spin()
+        background = getattr(node, "background", None)
+        if background is not None:
+            spin_in_background(executor, background)
+        else:
+            executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except LingpError as exc:

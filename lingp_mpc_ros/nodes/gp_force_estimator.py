@@ -41,7 +41,7 @@ from lingp_mpc_ros.gp.training import fit_force_model
 from lingp_mpc_ros.interfaces import (
     fill_ros_message, gp_model_msg, motor_command_from_msg, odometry_from_msg, pose_from_msg,
 )
-from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, run_node
+from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, declare_background, run_node
 
 
 class GpForceEstimatorNode(Node):
@@ -50,6 +50,7 @@ class GpForceEstimatorNode(Node):
         self.drones = [d for d in self.declare_parameter("drones", ["cf1", "cf2"]).value if d]
         initial_model = str(self.declare_parameter("initial_model", "").value)
         self.refit_period_s = float(self.declare_parameter("refit_period_s", 0.0).value)
+        self.background = declare_background(self)
         if not self.refit_period_s >= 0.0:
             raise ParameterError(f"gp_force_estimator: parameter refit_period_s={self.refit_period_s!r}: expected >= 0 s (0 = only on /gp/refit)")
         model = load_mpc_params().model

@@ -36,7 +36,7 @@ from lingp_mpc_ros.experiments.fly_params import load_fly_params
 from lingp_mpc_ros.experiments.mission import Phase, schedule
 from lingp_mpc_ros.experiments.plans import collect_plan, swap_plan
 from lingp_mpc_ros.interfaces import fill_ros_message, state_from_odometry, trajectory_reference_msg
-from lingp_mpc_ros.nodes.common import INFRASTRUCTURE_TOPICS, LATCHED_QOS, LOCKSTEP_QOS
+from lingp_mpc_ros.nodes.common import INFRASTRUCTURE_TOPICS, LATCHED_QOS, LOCKSTEP_QOS, declare_background, spin_in_background
 from lingp_mpc_ros.planning import load_planner_params
 
 
@@ -50,6 +50,7 @@ class MissionNode(Node):
         self.refit_after_collect = bool(self.declare_parameter("refit_after_collect", True).value)
         self.recorder_node = str(self.declare_parameter("recorder_node", "recorder").value)
         self.recorder_wait_s = float(self.declare_parameter("recorder_wait_s", 30.0).value)
+        self.background = declare_background(self)
         if not self.phases:
             raise ParameterError("mission: parameter phases is empty; expected e.g. ['collect', 'swap:linmpc']")
         for name, value in (("transition_s", self.transition_s), ("lead_s", self.lead_s)):
@@ -182,8 +183,7 @@ def main(args: list[str] | None = None) -> int:
         node = MissionNode()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        while rclpy.ok() and not node.done:
-            executor.spin_once(timeout_sec=0.1)
+        spin_in_background(executor, node.background, until=lambda: node.done)
         return node.exit_code
     except (KeyboardInterrupt, ExternalShutdownException):
         return 130

@@ -16,6 +16,10 @@ discovery_period_s : float
     How often the graph is searched for new topics [s].
 flush_period_s : float
     Longest time a received message stays only in memory [s].
+callback_batch_period_s : float, niceness : int
+    The recorder is off the lockstep's critical path: it wakes at most every
+    ``callback_batch_period_s`` [s] and stores all that arrived, at ``niceness`` (see
+    :class:`~lingp_mpc_ros.nodes.common.BackgroundSettings`).
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from lingp_mpc_ros.bag import BagWriter
-from lingp_mpc_ros.nodes.common import import_message_type, qos_matching_publishers, run_node
+from lingp_mpc_ros.nodes.common import declare_background, import_message_type, qos_matching_publishers, run_node
 from lingp_mpc_ros.errors import ParameterError
 
 
@@ -44,6 +48,7 @@ class Recorder(Node):
         self._exclude = set(self.declare_parameter("exclude", [""]).value) - {""}
         discovery_period_s = float(self.declare_parameter("discovery_period_s", 0.2).value)
         flush_period_s = float(self.declare_parameter("flush_period_s", 0.5).value)
+        self.background = declare_background(self)
         for name, value in (("discovery_period_s", discovery_period_s), ("flush_period_s", flush_period_s)):
             if not value > 0.0:
                 raise ParameterError(f"recorder: parameter {name}={value!r}: expected a positive number of seconds")

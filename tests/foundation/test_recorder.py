@@ -145,3 +145,10 @@ def test_bag_info_reports_topics_counts_and_duration(tmp_path):
     assert run.returncode == 0, run.stderr
     assert "/test/pose" in run.stdout and "400" in run.stdout and "geometry_msgs/msg/PoseStamped" in run.stdout
     assert "3.990 s" in run.stdout  # 399 intervals of 10 ms
+
+
+@pytest.mark.parametrize("param, value", [("niceness", "40"), ("callback_batch_period_s", "-1.0")])
+def test_bad_background_settings_are_named(ros_graph, tmp_path, param, value):
+    run = ros_graph.run("recorder", "--ros-args", "-p", f"output:={tmp_path / 'x.mcap'}", "-p", f"{param}:={value}")
+    assert run.returncode == 2
+    assert f"parameter {param}={value}" in run.stderr, run.stderr
