@@ -34,7 +34,7 @@ from lingp_mpc_ros.cli import main as lingp  # noqa: E402
 from lingp_mpc_ros.experiments.runner import run_flight  # noqa: E402
 from lingp_mpc_ros.gp.model import GPModel  # noqa: E402
 from tests.harness import RosGraph  # noqa: E402
-from tests.nodes.graph import FLY, LOWER, UPPER, mission_plan, start_graph  # noqa: E402
+from tests.nodes.graph import FLY, LOWER, UPPER, mission_plan, start_graph, stop_recording  # noqa: E402
 
 
 def stamped_publish_times(bag: Path, topic: str) -> dict[int, int]:
@@ -68,7 +68,7 @@ def main() -> None:
         try:
             procs = start_graph(graph, tmp, model, bag)
             assert procs["mission"].popen.wait(timeout=600) == 0, procs["mission"].output()
-            procs["recorder"].stop()
+            stop_recording(procs)
         finally:
             graph.close()
         clock = stamped_publish_times(bag, "/clock")

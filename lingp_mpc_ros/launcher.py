@@ -119,3 +119,24 @@ def _ros_value(value: object) -> str:
     if value == "":
         return "''"  # `-p name:=` alone does not parse
     return str(value)
+
+
+def core_placement() -> dict[str, str]:
+    """Role -> ``cpus`` parameter value from params/placement.yaml ({} if disabled or too few usable cores).
+
+    Roles: ``sim_bridge``, ``upper_controller``, ``lower_controller``, ``linearizer``.
+    """
+    from lingp_mpc_ros.params import load_yaml, params_dir
+
+    path = params_dir() / "placement.yaml"
+    data = load_yaml(path)
+    usable = sorted(os.sched_getaffinity(0))
+    min_cores = int(data.get("min_cores", 2))
+    if not data.get("enabled", False) or len(usable) < min_cores:
+        return {}
+    placement = {}
+    for role, index in (data.get("cores") or {}).items():
+        if not isinstance(index, int) or not 0 <= index < min_cores:
+            raise LingpError(f"{path}: cores.{role}={index!r}: expected an integer in 0..{min_cores - 1}")
+        placement[role] = str(usable[index])
+    return placement

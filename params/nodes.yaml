@@ -7,11 +7,14 @@
     neighbour: cf2             # the drone whose planned motion predicts d_k ("" = none)
     controller: linmpc_lingp   # linmpc_lingp | linmpc | pid (pid: the onboard PID flies the reference)
     lingp_wait_s: 0.2          # at a LinGP tick, wall time to wait for that tick's LinGP before going on
+    neighbour_wait_s: 0.2      # wall time to wait for the neighbour's odometry of the previous tick before going on
+    cpus: ""                   # cores this process may run on, taskset style ("1", "0,1"); "" = any (params/placement.yaml)
 /linearizer:
   ros__parameters:
     drones: [cf1, cf2]         # every drone whose position enters a relative position
     controlled: [cf1]          # drones that get a /cfN/lingp
     publish_without_model: true  # false: publish nothing before the first /gp/model (when one is given at start)
+    cpus: ""                   # as /mpc_controller
 /gp_force_estimator:
   ros__parameters:
     drones: [cf1, cf2]         # drones whose odometry, commands and poses are collected
@@ -19,6 +22,7 @@
     refit_period_s: 0.0        # sim time between automatic refits (0 = only on /gp/refit)
     callback_batch_period_s: 0.02  # off the lockstep's critical path: wake at most this often (wall s), take all that arrived (0 = every message)
     niceness: 10               # added to the process's nice value (0..19): the bridge and the controllers get the CPU first
+    cpus: ""                   # as /mpc_controller
 /mission:
   ros__parameters:
     phases: [collect, "swap:linmpc", "swap:linmpc_lingp"]   # kind[:controller of the lower drone], flown in order
@@ -28,8 +32,9 @@
     refit_after_collect: true  # call /gp/refit after a collect phase and wait for the model
     recorder_node: recorder    # wait (up to recorder_wait_s) until this node records every topic ("" = do not wait)
     recorder_wait_s: 30.0
-    callback_batch_period_s: 0.02  # as /gp_force_estimator
+    callback_batch_period_s: 0.02  # as /mpc_controller
     niceness: 10
+    cpus: ""
 /episode_runner:             # serves /bo/run_episode: flies bo_supervisor's pass-through episodes through the graph
   ros__parameters:
     episode_service: /bo/run_episode

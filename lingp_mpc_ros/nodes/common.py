@@ -4,17 +4,21 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
+import math
 import os
+import signal
 import sys
 import time
 from typing import Callable, Sequence
 
 import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import (
     Executor, ExternalShutdownException, MultiThreadedExecutor, ShutdownException, SingleThreadedExecutor, TimeoutException,
 )
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 
 from lingp_mpc_ros.errors import LingpError, ParameterError
 
@@ -74,7 +78,9 @@ class BackgroundSettings:
         queue holds ``batch_period_s`` worth of them.
     niceness
         Added to the process's nice value (0..19): on a loaded machine the bridge and the
-        controllers, which the lockstep waits on, get the CPU first.
+        controllers, which the lockstep waits on, get the CPU first. Not for a node that must
+        keep up with the stream (the recorder): a starved reader falls behind the writers'
+        history and loses samples.
     """
 
     batch_period_s: float
@@ -84,7 +90,7 @@ class BackgroundSettings:
 def declare_background(node: Node) -> BackgroundSettings:
     """Declare and check the parameters ``callback_batch_period_s`` and ``niceness`` of ``node``."""
     settings = BackgroundSettings(float(node.declare_parameter("callback_batch_period_s", 0.02).value),
-                                  int(node.declare_parameter("niceness", 10).value))
+                                  int(node.declare_parameter("niceness", 0).value))
     name = node.get_name()
     if not settings.batch_period_s >= 0.0:
         raise ParameterError(f"{name}: parameter callback_batch_period_s={settings.batch_period_s!r}: "
@@ -92,6 +98,35 @@ def declare_background(node: Node) -> BackgroundSettings:
     if not 0 <= settings.niceness <= 19:
         raise ParameterError(f"{name}: parameter niceness={settings.niceness!r}: expected 0..19 (0 = unchanged)")
     return settings
+
+
+def parse_cpus(text: str, field: str = "cpus") -> frozenset[int]:
+    """Cores in taskset list form (``"0"``, ``"0,2"``, ``"1-3"``); ``""`` = no restriction (empty set)."""
+    cores: set[int] = set()
+    try:
+        for part in filter(None, (p.strip() for p in text.split(","))):
+            lo, _, hi = part.partition("-")
+            cores.update(range(int(lo), int(hi or lo) + 1))
+    except ValueError:
+        raise ParameterError(f"parameter {field}={text!r}: expected core numbers like '0', '0,2' or '1-3'") from None
+    allowed = os.sched_getaffinity(0)
+    if cores and not cores <= allowed:
+        raise ParameterError(f"parameter {field}={text!r}: cores {sorted(cores - allowed)} are not available "
+                             f"(this process may use {sorted(allowed)})")
+    return frozenset(cores)
+
+
+def pin_process(node: Node) -> None:
+    """Declare ``cpus`` (taskset list, "" = any core) and restrict this process to those cores.
+
+    E.g. the bridge and a controller each on a core of their own, spared the migrations and
+    cache misses of sharing every core with every process (params/placement.yaml).
+    """
+    # Dynamically typed: `cpus: 1` in a YAML file or `-p cpus:=1` arrive as integers.
+    value = node.declare_parameter("cpus", "", ParameterDescriptor(dynamic_typing=True)).value
+    cores = parse_cpus(str(value), f"{node.get_name()}.cpus")
+    if cores:
+        os.sched_setaffinity(0, cores)
 
 
 def spin_in_background(executor: Executor, settings: BackgroundSettings, until: Callable[[], bool] = lambda: False) -> None:
@@ -104,13 +139,14 @@ def spin_in_background(executor: Executor, settings: BackgroundSettings, until: 
             executor.spin_once(timeout_sec=0.1)
             continue
         time.sleep(settings.batch_period_s)
-        _run_ready_callbacks(executor)
+        run_ready_callbacks(executor)
 
 
-def _run_ready_callbacks(executor: Executor) -> None:
-    """Run callbacks until a wait finds nothing ready (one wait takes one message per subscription)."""
+def run_ready_callbacks(executor: Executor, deadline_s: float = math.inf) -> None:
+    """Run callbacks until a wait finds nothing ready (one wait takes one message per subscription)
+    or ``time.monotonic()`` passes ``deadline_s``."""
     ran = 0
-    while True:
+    while time.monotonic() < deadline_s:
         try:
             handler, _, _ = executor.wait_for_ready_callbacks(timeout_sec=0.0)
         except TimeoutException:
@@ -130,24 +166,41 @@ def _run_ready_callbacks(executor: Executor) -> None:
             raise handler.exception()
 
 
-def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None, threads: int = 1) -> int:
+def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None, threads: int = 1,
+             drain_on_stop_s: float = 0.0) -> int:
     """Create a node, spin it until SIGINT/SIGTERM, then let it finish cleanly.
 
     Nodes that hold resources define ``close()``; it runs on every exit path so that,
     e.g., the recorder always writes its MCAP summary. ``threads > 1`` spins a
     multi-threaded executor (for services that wait on background work); a node with
     ``background`` settings (:func:`declare_background`) is run by :func:`spin_in_background`.
+    Every node gets the ``cpus`` parameter (:func:`pin_process`).
+
+    ``drain_on_stop_s`` > 0 (the recorder): SIGINT/SIGTERM first let the node handle what has
+    already been delivered to it, for up to that long, and only then shut down, so a
+    recorder that runs behind the stream still stores everything it was sent.
     """
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    rclpy.init(args=list(sys.argv if args is None else args))
+    stop_requested = []
+    if drain_on_stop_s > 0.0:
+        # rclpy's own handlers would shut the context down at once, with messages still queued.
+        rclpy.init(args=list(sys.argv if args is None else args), signal_handler_options=SignalHandlerOptions.NO)
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, lambda *_: stop_requested.append(True))
+    else:
+        rclpy.init(args=list(sys.argv if args is None else args))
     node = None
     code = 0
     try:
         node = make_node()
+        pin_process(node)
         executor = MultiThreadedExecutor(num_threads=threads) if threads > 1 else SingleThreadedExecutor()
         executor.add_node(node)
         background = getattr(node, "background", None)
-        if background is not None:
+        if drain_on_stop_s > 0.0:
+            spin_in_background(executor, background or BackgroundSettings(0.02, 0), until=lambda: bool(stop_requested))
+            run_ready_callbacks(executor, time.monotonic() + drain_on_stop_s)
+        elif background is not None:
             spin_in_background(executor, background)
         else:
             executor.spin()

@@ -9,8 +9,8 @@ t_start_s, t_end_s, metric_window_s) so the bag can be cut into phases. After a
 ``collect`` phase it calls ``/gp/refit`` and waits for the model. Sim time is read from
 the lower drone's odometry stamps. When the last phase has ended it publishes
 ``/mission/done`` and exits with code 0. Before the first phase it waits until the
-``recorder_node`` subscribes to every published topic, so the bag holds the whole flight
-(nothing moves before: the controllers wait for their references, the bridge for them).
+``recorder_node`` subscribes to every published topic, the drones' odometry and answer
+topics among them, so the bag holds the whole flight (nothing moves before: the controllers wait for their references, the bridge for them).
 
 Parameters: params/nodes.yaml ``/mission``.
 """
@@ -36,7 +36,7 @@ from lingp_mpc_ros.experiments.fly_params import load_fly_params
 from lingp_mpc_ros.experiments.mission import Phase, schedule
 from lingp_mpc_ros.experiments.plans import collect_plan, swap_plan
 from lingp_mpc_ros.interfaces import fill_ros_message, state_from_odometry, trajectory_reference_msg
-from lingp_mpc_ros.nodes.common import INFRASTRUCTURE_TOPICS, LATCHED_QOS, LOCKSTEP_QOS, declare_background, spin_in_background
+from lingp_mpc_ros.nodes.common import INFRASTRUCTURE_TOPICS, LATCHED_QOS, LOCKSTEP_QOS, declare_background, pin_process, spin_in_background
 from lingp_mpc_ros.planning import load_planner_params
 
 
@@ -126,16 +126,20 @@ class MissionNode(Node):
         """True once the recorder subscribes to every published data topic (or after the wait limit)."""
         if self._recording:
             return True
-        missing = []
-        for topic, _ in self.get_topic_names_and_types():
-            if topic in INFRASTRUCTURE_TOPICS or not self.get_publishers_info_by_topic(topic):
-                continue
+        # Discovery is gradual: a topic this node has not seen yet cannot be checked, so the
+        # drones' answer topics (their controllers are up) must be among those seen.
+        published = {t for t, _ in self.get_topic_names_and_types()
+                     if t not in INFRASTRUCTURE_TOPICS and self.get_publishers_info_by_topic(t)}
+        expected = {f"/{d}/{name}" for d in self.drones for name in ("odom", "cmd_motors", "cmd_position")}
+        missing = sorted(expected - published)
+        for topic in sorted(published):
             if not any(i.node_name == self.recorder_node for i in self.get_subscriptions_info_by_topic(topic)):
                 missing.append(topic)
         if not missing:
             self._recording = True
         elif time.monotonic() - self._created_s > self.recorder_wait_s:
-            self.get_logger().warning(f"{self.recorder_node} does not record {missing} after {self.recorder_wait_s} s; starting anyway")
+            self.get_logger().warning(f"{self.recorder_node} does not record (or nobody publishes) {missing} after "
+                                      f"{self.recorder_wait_s} s; starting anyway")
             self._recording = True
         return self._recording
 
@@ -181,6 +185,7 @@ def main(args: list[str] | None = None) -> int:
     node = None
     try:
         node = MissionNode()
+        pin_process(node)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         spin_in_background(executor, node.background, until=lambda: node.done)

@@ -14,8 +14,10 @@ Inputs and what happens when they are bad:
 - ``/cfN/lingp``: at the LinGP ticks (``rate_hz`` of params/fly.yaml ``linearizer``) the node
   waits up to ``lingp_wait_s`` of wall time for that tick's LinGP, so lockstep runs are
   reproducible; older than ``lingp_max_age_s`` (0.3 s) or invalid -> nominal MPC, flagged;
-- ``/cfM/odom`` of the neighbour: only samples from earlier ticks are used (deterministic
-  in lockstep); stale -> no neighbour prediction;
+- ``/cfM/odom`` of the neighbour: tick k uses the sample of tick k-1, and waits up to
+  ``neighbour_wait_s`` of wall time for it (the bridge published it before stepping, but
+  DDS may hand it over after this drone's tick-k odometry), so lockstep runs are
+  reproducible; stale -> no neighbour prediction;
 - a NaN or malformed own odometry -> the hover command and ``FAILSAFE_HOLD``.
 
 Parameters: params/nodes.yaml ``/mpc_controller`` (+ mpc.yaml, fly.yaml). ``controller``
@@ -56,9 +58,11 @@ class MpcControllerNode(Node):
         self.neighbour = str(self.declare_parameter("neighbour", "cf2").value) or None
         controller = str(self.declare_parameter("controller", "linmpc_lingp").value)
         self.lingp_wait_s = float(self.declare_parameter("lingp_wait_s", 0.2).value)
+        self.neighbour_wait_s = float(self.declare_parameter("neighbour_wait_s", 0.2).value)
         self._check_controller(controller)
-        if not self.lingp_wait_s >= 0.0:
-            raise ParameterError(f"mpc_controller: parameter lingp_wait_s={self.lingp_wait_s!r}: expected >= 0 s")
+        for name in ("lingp_wait_s", "neighbour_wait_s"):
+            if not getattr(self, name) >= 0.0:
+                raise ParameterError(f"mpc_controller: parameter {name}={getattr(self, name)!r}: expected >= 0 s")
         fly = load_fly_params()
         mpc = LinMpcController(load_mpc_params(), backend=fly.backend)
         self.dt_s = mpc.params.control_period_s
@@ -69,6 +73,7 @@ class MpcControllerNode(Node):
         self.neighbour_reference = None
         self._neighbour_odoms: list[tuple[float, np.ndarray]] = []
         self._latest_lingp_t = -math.inf
+        self._latest_neighbour_t = -math.inf
         self._waiting: Optional[tuple[float, Odometry, float]] = None
         self._unanswered: Optional[Odometry] = None
 
@@ -85,7 +90,7 @@ class MpcControllerNode(Node):
         self._setpoint_pub = self.create_publisher(PositionSetpoint, f"/{self.drone}/cmd_position", LOCKSTEP_QOS)
         self._status_pub = self.create_publisher(ControllerStatusMsg, f"/{self.drone}/status", QoSProfile(depth=100))
         self.add_on_set_parameters_callback(self._on_set_parameters)
-        # Only ends a LinGP wait (lingp_wait_s, 0.2 s): a coarse timer keeps the wake-ups few.
+        # Only ends an input wait (lingp_wait_s, neighbour_wait_s: 0.2 s): a coarse timer keeps the wake-ups few.
         self.create_timer(0.05, self._check_wait)
         self.get_logger().info(f"{self.drone}: {controller} (backend {fly.backend}, horizon {mpc.horizon}), waiting for a reference")
 
@@ -133,6 +138,8 @@ class MpcControllerNode(Node):
             return  # a broken neighbour state is simply not used; the prediction goes stale
         self._neighbour_odoms.append((t_s, x[0:3]))
         del self._neighbour_odoms[:-4]
+        self._latest_neighbour_t = max(self._latest_neighbour_t, t_s)
+        self._control_if_inputs_arrived()
 
     def _on_lingp(self, msg: LinearizedGP) -> None:
         try:
@@ -142,29 +149,55 @@ class MpcControllerNode(Node):
             return
         self.core.set_lingp(lingp)
         self._latest_lingp_t = max(self._latest_lingp_t, lingp.t_s)
-        if self._waiting is not None and lingp.t_s >= self._waiting[0] - 1e-9:
-            _, odom, _ = self._waiting
-            self._waiting = None
-            self._control(odom)
+        self._control_if_inputs_arrived()
 
     def _on_odom(self, msg: Odometry) -> None:
         if self.reference is None:
             self._unanswered = msg
             return
         t_s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        on_lingp_tick = abs(t_s / self.lingp_period_s - round(t_s / self.lingp_period_s)) < 1e-6
-        if self.controller == "linmpc_lingp" and on_lingp_tick and self._latest_lingp_t < t_s - 1e-9 and self.lingp_wait_s > 0:
-            self._waiting = (t_s, msg, time.monotonic() + self.lingp_wait_s)
+        if self._waiting is not None:
+            self._end_wait("the next odometry came first")  # every tick gets its answer, in order
+        try:
+            _, x = state_from_odometry(msg)
+            usable = bool(np.all(np.isfinite(x)))
+        except LingpError:
+            usable = False
+        waits = [w for what, w in self._missing_inputs(t_s)] if usable else []  # a bad state holds at once
+        if waits:
+            self._waiting = (t_s, msg, time.monotonic() + max(waits))
             return
         self._control(msg)
 
+    def _missing_inputs(self, t_s: float) -> list[tuple[str, float]]:
+        """The inputs of the tick at ``t_s`` that have not arrived yet, with their wait limits (s)."""
+        missing = []
+        on_lingp_tick = abs(t_s / self.lingp_period_s - round(t_s / self.lingp_period_s)) < 1e-6
+        if self.controller == "linmpc_lingp" and on_lingp_tick and self._latest_lingp_t < t_s - 1e-9 and self.lingp_wait_s > 0:
+            missing.append(("LinGP", self.lingp_wait_s))
+        previous_tick_s = t_s - self.dt_s
+        if (self.neighbour and self.neighbour_wait_s > 0 and previous_tick_s >= -1e-9
+                and self._latest_neighbour_t < previous_tick_s - 1e-9):
+            missing.append((f"odometry of {self.neighbour}", self.neighbour_wait_s))
+        return missing
+
+    def _control_if_inputs_arrived(self) -> None:
+        if self._waiting is not None and not self._missing_inputs(self._waiting[0]):
+            _, odom, _ = self._waiting
+            self._waiting = None
+            self._control(odom)
+
     def _check_wait(self) -> None:
         if self._waiting is not None and time.monotonic() >= self._waiting[2]:
-            t_s, odom, _ = self._waiting
-            self._waiting = None
-            self.get_logger().warning(f"{self.drone}: no LinGP for t={t_s:.2f} s within {self.lingp_wait_s} s; going on with the last one",
-                                      throttle_duration_sec=1.0)
-            self._control(odom)
+            self._end_wait("time is up")
+
+    def _end_wait(self, why: str) -> None:
+        t_s, odom, _ = self._waiting
+        self._waiting = None
+        missing = " and ".join(what for what, _ in self._missing_inputs(t_s))
+        self.get_logger().warning(f"{self.drone}: no {missing} for t={t_s:.2f} s ({why}); going on with the last one",
+                                  throttle_duration_sec=1.0)
+        self._control(odom)
 
     # --------------------------------------------------------------- control
     def _control(self, msg: Odometry) -> None:

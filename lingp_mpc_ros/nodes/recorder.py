@@ -4,7 +4,8 @@ Topics are discovered on a timer, so topics that appear after start-up are recor
 too. Messages are stored as received (CDR bytes, no deserialization), with the node's clock
 as log time and the publisher's source timestamp as publish time. The open chunk
 is closed and handed to the OS every ``flush_period_s``: a SIGKILLed recorder loses at
-most that much; SIGINT/SIGTERM close the file with its summary.
+most that much; SIGINT/SIGTERM first store what has already been delivered (up to
+``DRAIN_ON_STOP_S``), then close the file with its summary.
 
 Parameters
 ----------
@@ -93,8 +94,12 @@ class Recorder(Node):
         print(f"[recorder] closed {self._bag.path} ({self._bag.message_count} messages)", file=sys.stderr)
 
 
+#: On SIGINT/SIGTERM, how long the recorder may still store what was already delivered to it.
+DRAIN_ON_STOP_S = 5.0
+
+
 def main(args: list[str] | None = None) -> int:
-    return run_node(Recorder, args)
+    return run_node(Recorder, args, drain_on_stop_s=DRAIN_ON_STOP_S)
 
 
 if __name__ == "__main__":

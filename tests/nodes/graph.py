@@ -10,7 +10,7 @@ import yaml
 from lingp_mpc_ros.experiments.fly_params import load_fly_params
 from lingp_mpc_ros.experiments.mission import Phase, schedule
 from lingp_mpc_ros.experiments.plans import FlightPlan, swap_plan
-from lingp_mpc_ros.launcher import ros_args
+from lingp_mpc_ros.launcher import core_placement, ros_args
 from lingp_mpc_ros.params import load_yaml, params_dir
 from lingp_mpc_ros.planning import load_planner_params
 
@@ -45,19 +45,29 @@ def start_graph(ros_graph, tmp_path: Path, model: Path, bag: Path, seed: int = 0
     """All processes of one swap flight with LinMPC-LinGP from a fitted model; returns them by name."""
     nodes_yaml = params_dir() / "nodes.yaml"
     sim_config = swap_start_sim_config(tmp_path)
+    cpus = core_placement()
     procs = {}
     procs["recorder"] = ros_graph.start("recorder", *ros_args(params={"output": str(bag), "use_sim_time": True,
                                                                       "exclude": ["/rosout", "/parameter_events"]}))
     procs["sim_bridge"] = ros_graph.start("sim_bridge", *ros_args([params_dir() / "bridge.yaml"], {
         "sim_config": str(sim_config), "hover_start": True, "seed": seed, "downwash_preset": "realistic",
-        "lockstep_drones": [LOWER, UPPER]}))
+        "lockstep_drones": [LOWER, UPPER], "cpus": cpus.get("sim_bridge", "")}))
     procs["gp_force_estimator"] = ros_graph.start("gp_force_estimator", *ros_args([nodes_yaml], {"initial_model": str(model)}))
-    procs["linearizer"] = ros_graph.start("linearizer", *ros_args([nodes_yaml], {"publish_without_model": False}))
+    procs["linearizer"] = ros_graph.start("linearizer", *ros_args([nodes_yaml], {"publish_without_model": False, "cpus": cpus.get("linearizer", "")}))
     procs["mpc_lower"] = ros_graph.start("mpc_controller", *ros_args([nodes_yaml], {
-        "drone": LOWER, "neighbour": UPPER, "controller": "linmpc_lingp", "lingp_wait_s": lingp_wait_s}, namespace=f"/{LOWER}"))
+        "drone": LOWER, "neighbour": UPPER, "controller": "linmpc_lingp", "lingp_wait_s": lingp_wait_s,
+        "cpus": cpus.get("lower_controller", "")}, namespace=f"/{LOWER}"))
     procs["mpc_upper"] = ros_graph.start("mpc_controller", *ros_args([nodes_yaml], {
-        "drone": UPPER, "neighbour": "", "controller": "pid"}, namespace=f"/{UPPER}"))
+        "drone": UPPER, "neighbour": "", "controller": "pid", "cpus": cpus.get("upper_controller", "")},
+        namespace=f"/{UPPER}"))
     procs["mission"] = ros_graph.start("mission", *ros_args([nodes_yaml], {
         "phases": ["swap:linmpc_lingp"], "dz_m": DZ_M, "lead_s": LEAD_S, "transition_s": TRANSITION_S,
         "refit_after_collect": False}))
     return procs
+
+
+def stop_recording(procs) -> int:
+    """Stop the bridge (the stream ends), then the recorder, which first stores what it was sent;
+    returns the recorder's exit code."""
+    procs["sim_bridge"].stop()
+    return procs["recorder"].stop()

@@ -20,7 +20,7 @@ from lingp_mpc_ros.experiments.runner import run_flight
 from lingp_mpc_ros.gp.model import GPModel
 from lingp_mpc_ros.interfaces import FAILSAFE_HOLD, FAILSAFE_NOMINAL_MPC, odometry_from_msg, status_from_msg
 from tests.harness import RosGraph
-from tests.nodes.graph import FLY, LOWER, start_graph, mission_plan
+from tests.nodes.graph import FLY, LOWER, UPPER, mission_plan, start_graph, stop_recording
 
 MISSION_TIMEOUT_S = 240.0
 GRAPH_TYPES = {
@@ -45,7 +45,7 @@ def fly_graph(tmp_path: Path, model: Path, name: str) -> Path:
         assert code == 0, procs["mission"].output()
         for proc in procs.values():
             assert proc.running or proc is procs["mission"], f"{proc.exe} died:\n{proc.output()}"
-        assert procs["recorder"].stop() == 0
+        assert stop_recording(procs) == 0
     finally:
         graph.close()
     return bag
@@ -111,13 +111,33 @@ def comparable_contents(bag: Path, t_end_s: float) -> dict[str, list]:
     return {topic: sorted(values) for topic, values in out.items()}
 
 
+def test_the_bag_holds_every_tick_of_the_flight(graph_bags):
+    # The recorder runs behind the stream (woken in batches) and must still store every sample:
+    # a reader that falls behind the writers' history, or is stopped with messages queued, has gaps.
+    dt_ns = round(1e9 * FLY.control_period_s)
+    n_ticks = round(mission_plan().duration_s * 1e9 / dt_ns) + 1
+    for bag in graph_bags:
+        ticks: dict[str, set[int]] = {}
+        for message, msg in decode_messages(read_messages(bag)):
+            stamp = getattr(msg, "clock", None) or getattr(getattr(msg, "header", None), "stamp", None)
+            if stamp is not None and not message.topic.endswith("/pose"):  # poses: mocap timing
+                ticks.setdefault(message.topic, set()).add(round((stamp.sec * 1e9 + stamp.nanosec) / dt_ns))
+        for topic in ("/clock", f"/{LOWER}/odom", f"/{UPPER}/odom", f"/{LOWER}/cmd_motors", f"/{UPPER}/cmd_position",
+                      f"/{LOWER}/status", f"/{LOWER}/sim_status"):
+            missing = sorted(set(range(n_ticks)) - ticks.get(topic, set()))
+            assert not missing, f"{bag.name} {topic}: {len(missing)} ticks missing, first {missing[:5]}"
+
+
 def test_two_lockstep_runs_with_one_seed_give_identical_bags(graph_bags):
     # The mission exits at the plan's end; the last ticks may still be in flight to the recorder.
     t_end_s = mission_plan().duration_s - 0.5
     first, second = (comparable_contents(b, t_end_s) for b in graph_bags)
     assert sorted(first) == sorted(second)
     for topic in first:
-        assert first[topic] == second[topic], f"{topic} differs between the runs"
+        a, b = first[topic], second[topic]
+        where = next((i for i, (x, y) in enumerate(zip(a, b)) if x != y), min(len(a), len(b)))
+        assert a == b, (f"{topic} differs between the runs: {len(a)} vs {len(b)} messages, first difference at "
+                        f"#{where}: {a[where] if where < len(a) else None!r:.300} vs {b[where] if where < len(b) else None!r:.300}")
 
 
 def test_graph_tracking_matches_the_in_process_runner(graph_bags, collected):
