@@ -11,6 +11,8 @@ Inputs and what happens when they are bad:
 - ``/cfN/reference``: until the first one arrives the node does not answer (the drone
   rests; the bridge waits for a listed drone); a malformed one is rejected and logged, the
   previous one stays;
+- the first answer waits up to ``startup_wait_s`` for the first LinGP (``linmpc_lingp``) and
+  the neighbour's reference, which are latched but may still be on their way;
 - ``/cfN/lingp``: at the LinGP ticks (``rate_hz`` of params/fly.yaml ``linearizer``) the node
   waits up to ``lingp_wait_s`` of wall time for that tick's LinGP, so lockstep runs are
   reproducible; older than ``lingp_max_age_s`` (0.3 s) or invalid -> nominal MPC, flagged;
@@ -59,8 +61,9 @@ class MpcControllerNode(Node):
         controller = str(self.declare_parameter("controller", "linmpc_lingp").value)
         self.lingp_wait_s = float(self.declare_parameter("lingp_wait_s", 0.2).value)
         self.neighbour_wait_s = float(self.declare_parameter("neighbour_wait_s", 0.2).value)
+        self.startup_wait_s = float(self.declare_parameter("startup_wait_s", 5.0).value)
         self._check_controller(controller)
-        for name in ("lingp_wait_s", "neighbour_wait_s"):
+        for name in ("lingp_wait_s", "neighbour_wait_s", "startup_wait_s"):
             if not getattr(self, name) >= 0.0:
                 raise ParameterError(f"mpc_controller: parameter {name}={getattr(self, name)!r}: expected >= 0 s")
         fly = load_fly_params()
@@ -74,6 +77,7 @@ class MpcControllerNode(Node):
         self._neighbour_odoms: list[tuple[float, np.ndarray]] = []
         self._latest_lingp_t = -math.inf
         self._latest_neighbour_t = -math.inf
+        self._answered = False
         self._waiting: Optional[tuple[float, Odometry, float]] = None
         self._unanswered: Optional[Odometry] = None
 
@@ -130,6 +134,8 @@ class MpcControllerNode(Node):
             self.neighbour_reference = trajectory_reference_from_msg(msg)
         except LingpError as exc:
             self.get_logger().error(f"{self.drone}: rejected a malformed reference of {self.neighbour} ({exc})")
+            return
+        self._control_if_inputs_arrived()
 
     def _on_neighbour_odom(self, msg: Odometry) -> None:
         try:
@@ -172,6 +178,13 @@ class MpcControllerNode(Node):
     def _missing_inputs(self, t_s: float) -> list[tuple[str, float]]:
         """The inputs of the tick at ``t_s`` that have not arrived yet, with their wait limits (s)."""
         missing = []
+        if not self._answered:
+            # The first answer: the latched inputs may still be on their way (discovery between
+            # the processes is gradual), and a run must not start differently because of that.
+            if self.controller == "linmpc_lingp" and self._latest_lingp_t == -math.inf:
+                missing.append(("first LinGP", self.startup_wait_s))
+            if self.neighbour and self.neighbour_reference is None:
+                missing.append((f"reference of {self.neighbour}", self.startup_wait_s))
         on_lingp_tick = abs(t_s / self.lingp_period_s - round(t_s / self.lingp_period_s)) < 1e-6
         if self.controller == "linmpc_lingp" and on_lingp_tick and self._latest_lingp_t < t_s - 1e-9 and self.lingp_wait_s > 0:
             missing.append(("LinGP", self.lingp_wait_s))
@@ -201,6 +214,7 @@ class MpcControllerNode(Node):
 
     # --------------------------------------------------------------- control
     def _control(self, msg: Odometry) -> None:
+        self._answered = True
         t_s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
         try:
             _, x = state_from_odometry(msg)
