@@ -10,7 +10,8 @@ t_start_s, t_end_s, metric_window_s) so the bag can be cut into phases. After a
 the lower drone's odometry stamps. When the last phase has ended it publishes
 ``/mission/done`` and exits with code 0. Before the first phase it waits until the
 ``recorder_node`` subscribes to every published topic, the drones' odometry and answer
-topics among them, so the bag holds the whole flight (nothing moves before: the controllers wait for their references, the bridge for them).
+topics among them, so the bag holds the whole flight (nothing moves before: the controllers
+wait for their references, the bridge for them).
 
 Parameters: params/nodes.yaml ``/mission``.
 """
@@ -36,7 +37,9 @@ from lingp_mpc_ros.experiments.fly_params import load_fly_params
 from lingp_mpc_ros.experiments.mission import Phase, schedule
 from lingp_mpc_ros.experiments.plans import collect_plan, swap_plan
 from lingp_mpc_ros.interfaces import fill_ros_message, state_from_odometry, trajectory_reference_msg
-from lingp_mpc_ros.nodes.common import INFRASTRUCTURE_TOPICS, LATCHED_QOS, LOCKSTEP_QOS, declare_background, pin_process, spin_in_background
+from lingp_mpc_ros.nodes.common import (
+    INFRASTRUCTURE_TOPICS, LATCHED_QOS, LOCKSTEP_QOS, declare_background, pin_process, spin_in_background,
+)
 from lingp_mpc_ros.planning import load_planner_params
 
 

@@ -78,7 +78,7 @@ class MpcControllerNode(Node):
         self._latest_lingp_t = -math.inf
         self._latest_neighbour_t = -math.inf
         self._answered = False
-        self._waiting: Optional[tuple[float, Odometry, float]] = None
+        self._waiting: Optional[tuple[float, np.ndarray, float]] = None  # (t_s, x, wall deadline)
         self._unanswered: Optional[Odometry] = None
 
         # Creation order matters: when several messages are ready at once the executor takes
@@ -166,14 +166,15 @@ class MpcControllerNode(Node):
             self._end_wait("the next odometry came first")  # every tick gets its answer, in order
         try:
             _, x = state_from_odometry(msg)
-            usable = bool(np.all(np.isfinite(x)))
-        except LingpError:
-            usable = False
+        except LingpError as exc:
+            x = np.full(12, np.nan)
+            self.get_logger().error(f"{self.drone}: bad odometry at t={t_s:.3f} s ({exc}): holding", throttle_duration_sec=1.0)
+        usable = bool(np.all(np.isfinite(x)))
         waits = [w for what, w in self._missing_inputs(t_s)] if usable else []  # a bad state holds at once
         if waits:
-            self._waiting = (t_s, msg, time.monotonic() + max(waits))
+            self._waiting = (t_s, x, time.monotonic() + max(waits))
             return
-        self._control(msg)
+        self._control(t_s, x)
 
     def _missing_inputs(self, t_s: float) -> list[tuple[str, float]]:
         """The inputs of the tick at ``t_s`` that have not arrived yet, with their wait limits (s)."""
@@ -196,31 +197,26 @@ class MpcControllerNode(Node):
 
     def _control_if_inputs_arrived(self) -> None:
         if self._waiting is not None and not self._missing_inputs(self._waiting[0]):
-            _, odom, _ = self._waiting
+            t_s, x, _ = self._waiting
             self._waiting = None
-            self._control(odom)
+            self._control(t_s, x)
 
     def _check_wait(self) -> None:
         if self._waiting is not None and time.monotonic() >= self._waiting[2]:
             self._end_wait("time is up")
 
     def _end_wait(self, why: str) -> None:
-        t_s, odom, _ = self._waiting
+        t_s, x, _ = self._waiting
         self._waiting = None
         missing = " and ".join(what for what, _ in self._missing_inputs(t_s))
         self.get_logger().warning(f"{self.drone}: no {missing} for t={t_s:.2f} s ({why}); going on with the last one",
                                   throttle_duration_sec=1.0)
-        self._control(odom)
+        self._control(t_s, x)
 
     # --------------------------------------------------------------- control
-    def _control(self, msg: Odometry) -> None:
+    def _control(self, t_s: float, x: np.ndarray) -> None:
+        """Answer the tick at ``t_s`` (s) for the state ``x`` (12,) (NaN when the odometry was bad)."""
         self._answered = True
-        t_s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        try:
-            _, x = state_from_odometry(msg)
-        except LingpError as exc:
-            x = np.full(12, np.nan)
-            self.get_logger().error(f"{self.drone}: bad odometry at t={t_s:.3f} s ({exc}): holding", throttle_duration_sec=1.0)
         for t_nb, p_nb in reversed(self._neighbour_odoms):
             if t_nb <= t_s - self.dt_s + 1e-9:
                 self.core.set_neighbour_pose(self.neighbour, t_nb, p_nb)
