@@ -36,10 +36,10 @@ from lingp_mpc_ros.nodes.common import LOCKSTEP_QOS
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool
 
-from lingp_mpc_ros.interfaces import (
-    clock_msg, fill_ros_message, motor_command_from_msg, odometry_msg, pose_msg, position_setpoint_from_msg,
-)
+from lingp_mpc_ros.interfaces import fill_ros_message, motor_command_from_msg, position_setpoint_from_msg
+from lingp_mpc_ros.interfaces.cdr_state import encode_clock, encode_odometry, encode_pose_stamped
 from lingp_mpc_ros.interfaces.fields import header, seconds_to_ns
+from lingp_mpc_ros.interfaces.state_msgs import WORLD_FRAME, rotate_by_quaternion
 from lingp_mpc_ros.nodes.common import run_node
 from lingp_mpc_ros.errors import ParameterError
 from sim_bridge.commands import MotorCommand, SetpointCommand
@@ -53,8 +53,8 @@ PRESETS = ("", "paper", "realistic")
 
 
 class SimBridge(Node):
-    def __init__(self) -> None:
-        super().__init__("sim_bridge")
+    def __init__(self, cli_args: list[str] | None = None) -> None:
+        super().__init__("sim_bridge", cli_args=cli_args)
         declare = lambda name, default: self.declare_parameter(name, default).value  # noqa: E731
         self._sim_config = str(declare("sim_config", "sim.yaml"))
         preset = str(declare("downwash_preset", ""))
@@ -199,14 +199,17 @@ class SimBridge(Node):
     def _publish_state(self, t_s, states, estimates, mocap, result: StepResult | None) -> None:
         # /clock first (the recorder's log time), then what the controllers answer (odometry),
         # then the rest: each publish costs ~0.1-0.3 ms, and the lockstep waits on the answers.
-        self._clock_pub.publish(fill_ros_message(Clock(), clock_msg(t_s)))
+        # The state stream goes out serialized by interfaces.cdr_state (rclpy's message classes
+        # cost more than the rest of the publish); the frames are those of odometry_msg/pose_msg.
+        self._clock_pub.publish(encode_clock(t_s))
         for i, n in enumerate(self.names):
-            odom = odometry_msg(t_s, n, estimates.position_m[i], estimates.quaternion_xyzw[i],
-                                estimates.velocity_mps[i], estimates.angular_velocity_body_radps[i])
-            self._odom_pubs[n].publish(fill_ros_message(Odometry(), odom))
+            q = estimates.quaternion_xyzw[i]
+            v_body = rotate_by_quaternion(q, estimates.velocity_mps[i], inverse=True)
+            self._odom_pubs[n].publish(encode_odometry(t_s, WORLD_FRAME, n, estimates.position_m[i], q, v_body,
+                                                       estimates.angular_velocity_body_radps[i]))
         for sample in mocap:
-            pose = pose_msg(sample.stamp_s, sample.position_m, sample.quaternion_xyzw)
-            self._pose_pubs[sample.drone].publish(fill_ros_message(PoseStamped(), pose))
+            self._pose_pubs[sample.drone].publish(
+                encode_pose_stamped(sample.stamp_s, WORLD_FRAME, sample.position_m, sample.quaternion_xyzw))
         for i, n in enumerate(self.names):
             self._status_pubs[n].publish(self._status(n, i, t_s, result))
 

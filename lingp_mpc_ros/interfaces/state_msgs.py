@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from lingp_mpc_ros.errors import DataError
+from lingp_mpc_ros.interfaces.cdr_state import decode_odometry
 from lingp_mpc_ros.interfaces.fields import (
     get, header, quaternion, quaternion_from_msg, seconds_to_ns, stamp_from_header, time_from_msg, vector3,
     vector3_from_msg,
@@ -105,19 +106,37 @@ def odometry_from_msg(msg: Any) -> tuple[float, np.ndarray, np.ndarray, np.ndarr
     """(stamp s, p (3,) world, q (4,), v_world (3,), omega_body (3,)) of an Odometry."""
     pose = get(get(msg, "pose"), "pose")
     twist = get(get(msg, "twist"), "twist")
-    p = vector3_from_msg(get(pose, "position"))
-    q = quaternion_from_msg(get(pose, "orientation"))
-    v_body = vector3_from_msg(get(twist, "linear"))
+    return _odometry_in_world(stamp_from_header(msg), vector3_from_msg(get(pose, "position")),
+                              quaternion_from_msg(get(pose, "orientation")), vector3_from_msg(get(twist, "linear")),
+                              vector3_from_msg(get(twist, "angular")))
+
+
+def odometry_from_raw(data: bytes) -> tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`odometry_from_msg` of a serialized Odometry (a ``raw`` subscription's bytes)."""
+    f = decode_odometry(data)
+    return _odometry_in_world(f.t_s, np.array(f.position_m), np.array(f.quaternion_xyzw), f.velocity_body_mps,
+                              np.array(f.angular_velocity_body_radps))
+
+
+def _odometry_in_world(t_s: float, p: np.ndarray, q: np.ndarray, v_body, w: np.ndarray):
     if np.all(np.isfinite(q)) and np.linalg.norm(q) > 1e-9:
         v_world = np.array(rotate_by_quaternion(q, v_body))
     else:
         v_world = np.full(3, np.nan)  # unusable attitude: let the consumer's finiteness check catch it
-    return stamp_from_header(msg), p, q, v_world, vector3_from_msg(get(twist, "angular"))
+    return t_s, p, q, v_world, w
 
 
 def state_from_odometry(msg: Any) -> tuple[float, np.ndarray]:
     """(stamp s, x (12,)) of an Odometry; x is NaN-filled where the message is not finite."""
-    t_s, p, q, v, w = odometry_from_msg(msg)
+    return _state(*odometry_from_msg(msg))
+
+
+def state_from_raw_odometry(data: bytes) -> tuple[float, np.ndarray]:
+    """:func:`state_from_odometry` of a serialized Odometry (a ``raw`` subscription's bytes)."""
+    return _state(*odometry_from_raw(data))
+
+
+def _state(t_s: float, p: np.ndarray, q: np.ndarray, v: np.ndarray, w: np.ndarray) -> tuple[float, np.ndarray]:
     try:
         rpy = quaternion_to_rpy(q)
     except DataError:

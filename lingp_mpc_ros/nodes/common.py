@@ -13,14 +13,13 @@ from typing import Callable, Sequence
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import (
-    Executor, ExternalShutdownException, MultiThreadedExecutor, ShutdownException, SingleThreadedExecutor, TimeoutException,
-)
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
 from lingp_mpc_ros.errors import LingpError, ParameterError
+from lingp_mpc_ros.nodes.lean_executor import LeanExecutor
 
 
 #: Topics every node has; not data of the experiment (not replayed, not awaited in the recorder).
@@ -116,20 +115,28 @@ def parse_cpus(text: str, field: str = "cpus") -> frozenset[int]:
     return frozenset(cores)
 
 
-def pin_process(node: Node) -> None:
-    """Declare ``cpus`` (taskset list, "" = any core) and restrict this process to those cores.
+def pin_process(*nodes: Node) -> None:
+    """Declare ``cpus`` (taskset list, "" = any core) on each node and restrict this process to those cores.
 
-    E.g. the bridge and a controller each on a core of their own, spared the migrations and
-    cache misses of sharing every core with every process (params/placement.yaml).
+    E.g. the lockstep's process on a core of its own, spared the migrations and cache misses of
+    sharing every core with every process. Nodes that share a process
+    (:mod:`~lingp_mpc_ros.nodes.container`) must not ask for different cores.
     """
-    # Dynamically typed: `cpus: 1` in a YAML file or `-p cpus:=1` arrive as integers.
-    value = node.declare_parameter("cpus", "", ParameterDescriptor(dynamic_typing=True)).value
-    cores = parse_cpus(str(value), f"{node.get_name()}.cpus")
-    if cores:
-        os.sched_setaffinity(0, cores)
+    wanted = {}
+    for node in nodes:
+        # Dynamically typed: `cpus: 1` in a YAML file or `-p cpus:=1` arrive as integers.
+        value = node.declare_parameter("cpus", "", ParameterDescriptor(dynamic_typing=True)).value
+        cores = parse_cpus(str(value), f"{node.get_name()}.cpus")
+        if cores:
+            wanted[node.get_fully_qualified_name()] = cores
+    if len(set(wanted.values())) > 1:
+        raise ParameterError(f"parameter cpus: nodes of one process ask for different cores {wanted}; "
+                             "expected the same cores, or '' on all but one")
+    if wanted:
+        os.sched_setaffinity(0, next(iter(wanted.values())))
 
 
-def spin_in_background(executor: Executor, settings: BackgroundSettings, until: Callable[[], bool] = lambda: False) -> None:
+def spin_in_background(executor: LeanExecutor, settings: BackgroundSettings, until: Callable[[], bool] = lambda: False) -> None:
     """Run ``executor``'s callbacks as ``settings`` say until the context shuts down or ``until()``."""
     if settings.niceness:
         os.nice(settings.niceness)
@@ -142,39 +149,33 @@ def spin_in_background(executor: Executor, settings: BackgroundSettings, until: 
         run_ready_callbacks(executor)
 
 
-def run_ready_callbacks(executor: Executor, deadline_s: float = math.inf) -> None:
+def run_ready_callbacks(executor: LeanExecutor, deadline_s: float = math.inf) -> None:
     """Run callbacks until a wait finds nothing ready (one wait takes one message per subscription)
     or ``time.monotonic()`` passes ``deadline_s``."""
-    ran = 0
     while time.monotonic() < deadline_s:
         try:
-            handler, _, _ = executor.wait_for_ready_callbacks(timeout_sec=0.0)
-        except TimeoutException:
-            if ran == 0:
+            if not executor.run_ready(timeout_sec=0.0):
                 return
-            ran = 0
-            continue
-        except ShutdownException:
-            return
-        except Exception:
-            if not executor.context.ok():
-                return  # SIGINT/SIGTERM shut the context down between two waits
-            raise
-        ran += 1
-        handler()
-        if handler.exception() is not None:
-            raise handler.exception()
+        except ExternalShutdownException:
+            return  # SIGINT/SIGTERM shut the context down between two waits
 
 
 def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None, threads: int = 1,
              drain_on_stop_s: float = 0.0) -> int:
-    """Create a node, spin it until SIGINT/SIGTERM, then let it finish cleanly.
+    """Create a node, spin it until SIGINT/SIGTERM, then let it finish cleanly (:func:`run_nodes`)."""
+    return run_nodes([make_node], args, threads, drain_on_stop_s)
+
+
+def run_nodes(make_nodes: Sequence[Callable[[], Node]], args: Sequence[str] | None = None, threads: int = 1,
+              drain_on_stop_s: float = 0.0) -> int:
+    """Create nodes in one process, spin them until SIGINT/SIGTERM, then let them finish cleanly.
 
     Nodes that hold resources define ``close()``; it runs on every exit path so that,
-    e.g., the recorder always writes its MCAP summary. ``threads > 1`` spins a
-    multi-threaded executor (for services that wait on background work); a node with
-    ``background`` settings (:func:`declare_background`) is run by :func:`spin_in_background`.
-    Every node gets the ``cpus`` parameter (:func:`pin_process`).
+    e.g., the recorder always writes its MCAP summary. The nodes are spun by one
+    :class:`~lingp_mpc_ros.nodes.lean_executor.LeanExecutor`; ``threads > 1`` spins rclpy's
+    multi-threaded executor instead (for services that wait on background work); a node with
+    ``background`` settings (:func:`declare_background`, alone in its process) is run by
+    :func:`spin_in_background`. Every node gets the ``cpus`` parameter (:func:`pin_process`).
 
     ``drain_on_stop_s`` > 0 (the recorder): SIGINT/SIGTERM first let the node handle what has
     already been delivered to it, for up to that long, and only then shut down, so a
@@ -189,28 +190,32 @@ def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None, t
             signal.signal(sig, lambda *_: stop_requested.append(True))
     else:
         rclpy.init(args=list(sys.argv if args is None else args))
-    node = None
+    nodes: list[Node] = []
     code = 0
     try:
-        node = make_node()
-        pin_process(node)
-        executor = MultiThreadedExecutor(num_threads=threads) if threads > 1 else SingleThreadedExecutor()
-        executor.add_node(node)
-        background = getattr(node, "background", None)
+        for make_node in make_nodes:
+            nodes.append(make_node())
+        pin_process(*nodes)
+        executor = MultiThreadedExecutor(num_threads=threads) if threads > 1 else LeanExecutor()
+        for node in nodes:
+            executor.add_node(node)
+        background = [n.background for n in nodes if getattr(n, "background", None) is not None]
+        if background and len(nodes) > 1:
+            raise LingpError("a node with background settings (callback_batch_period_s, niceness) must run alone in its process")
         if drain_on_stop_s > 0.0:
-            spin_in_background(executor, background or BackgroundSettings(0.02, 0), until=lambda: bool(stop_requested))
+            spin_in_background(executor, (background or [BackgroundSettings(0.02, 0)])[0], until=lambda: bool(stop_requested))
             run_ready_callbacks(executor, time.monotonic() + drain_on_stop_s)
-        elif background is not None:
-            spin_in_background(executor, background)
+        elif background:
+            spin_in_background(executor, background[0])
         else:
             executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except LingpError as exc:
-        print(f"{getattr(node, 'get_name', lambda: 'node')()}: error: {exc}", file=sys.stderr)
+        print(f"{os.path.basename(sys.argv[0]) or 'node'}: error: {exc}", file=sys.stderr)
         code = 2
     finally:
-        if node is not None:
+        for node in reversed(nodes):
             close = getattr(node, "close", None)
             if close is not None:
                 close()

@@ -21,6 +21,7 @@ import threading
 from pathlib import Path
 from typing import Optional
 
+import numpy as np
 from geometry_msgs.msg import PoseStamped
 from lingp_mpc_msgs.msg import GPModel as GPModelMsg
 from lingp_mpc_msgs.msg import MotorCommand
@@ -38,9 +39,8 @@ from lingp_mpc_ros.flightdata.config import load_flightdata_params
 from lingp_mpc_ros.gp.config import load_gp_config
 from lingp_mpc_ros.gp.model import GPModel
 from lingp_mpc_ros.gp.training import fit_force_model
-from lingp_mpc_ros.interfaces import (
-    fill_ros_message, gp_model_msg, motor_command_from_msg, odometry_from_msg, pose_from_msg,
-)
+from lingp_mpc_ros.interfaces import fill_ros_message, gp_model_msg, motor_command_from_msg, odometry_from_raw
+from lingp_mpc_ros.interfaces.cdr_state import decode_pose_stamped
 from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, declare_background, run_node
 
 
@@ -62,9 +62,10 @@ class GpForceEstimatorNode(Node):
         self._t_s = 0.0
         self._model_pub = self.create_publisher(GPModelMsg, "/gp/model", LATCHED_QOS)
         for d in self.drones:
-            self.create_subscription(Odometry, f"/{d}/odom", lambda m, d=d: self._on_odom(d, m), LOCKSTEP_QOS)
+            # The 100 Hz state stream arrives serialized and is read by interfaces.cdr_state.
+            self.create_subscription(Odometry, f"/{d}/odom", lambda m, d=d: self._on_odom(d, m), LOCKSTEP_QOS, raw=True)
             self.create_subscription(MotorCommand, f"/{d}/cmd_motors", lambda m, d=d: self._on_command(d, m), LOCKSTEP_QOS)
-            self.create_subscription(PoseStamped, f"/{d}/pose", lambda m, d=d: self._on_pose(d, m), LOCKSTEP_QOS)
+            self.create_subscription(PoseStamped, f"/{d}/pose", lambda m, d=d: self._on_pose(d, m), LOCKSTEP_QOS, raw=True)
         # The refit service lives on a helper node with an executor thread of its own: its callback
         # may run a fit for seconds without holding up the data callbacks, and the data stay on a
         # single-threaded executor (rclpy's multi-threaded one costs ~2x the CPU per message).
@@ -77,9 +78,9 @@ class GpForceEstimatorNode(Node):
             self._publish_initial(Path(initial_model))
 
     # ----------------------------------------------------------------- data
-    def _on_odom(self, drone: str, msg: Odometry) -> None:
+    def _on_odom(self, drone: str, data: bytes) -> None:
         try:
-            t_s, p, q, v_world, _ = odometry_from_msg(msg)
+            t_s, p, q, v_world, _ = odometry_from_raw(data)
         except LingpError:
             return  # a malformed sample is dropped; the core also drops non-finite rows
         with self._lock:
@@ -97,13 +98,13 @@ class GpForceEstimatorNode(Node):
         with self._lock:
             self.core.add_command(drone, t_s, u)
 
-    def _on_pose(self, drone: str, msg: PoseStamped) -> None:
+    def _on_pose(self, drone: str, data: bytes) -> None:
         try:
-            t_s, p, _ = pose_from_msg(msg)
+            pose = decode_pose_stamped(data, f"/{drone}/pose")
         except LingpError:
             return
         with self._lock:
-            self.core.add_pose(drone, t_s, p)
+            self.core.add_pose(drone, pose.t_s, np.array(pose.position_m))
 
     # ------------------------------------------------------------------ fit
     def _refit(self) -> tuple[bool, int, int, str]:

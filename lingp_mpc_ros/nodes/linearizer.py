@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from lingp_mpc_msgs.msg import GPModel as GPModelMsg
 from lingp_mpc_msgs.msg import LinearizedGP
 from nav_msgs.msg import Odometry
@@ -28,13 +30,14 @@ from rclpy.node import Node
 from lingp_mpc_ros.errors import LingpError, ParameterError
 from lingp_mpc_ros.experiments.fly_params import load_fly_params
 from lingp_mpc_ros.experiments.linearizer import LinearizerCore
-from lingp_mpc_ros.interfaces import fill_ros_message, gp_model_from_msg, lingp_msg, state_from_odometry
+from lingp_mpc_ros.interfaces import fill_ros_message, gp_model_from_msg, lingp_msg
+from lingp_mpc_ros.interfaces.cdr_state import decode_odometry
 from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, run_node
 
 
 class LinearizerNode(Node):
-    def __init__(self) -> None:
-        super().__init__("linearizer")
+    def __init__(self, cli_args: list[str] | None = None) -> None:
+        super().__init__("linearizer", cli_args=cli_args)
         self.drones = [d for d in self.declare_parameter("drones", ["cf1", "cf2"]).value if d]
         self.controlled = [d for d in self.declare_parameter("controlled", ["cf1"]).value if d]
         self.publish_without_model = bool(self.declare_parameter("publish_without_model", True).value)
@@ -48,7 +51,7 @@ class LinearizerNode(Node):
         self._last_tick = -math.inf
         self.create_subscription(GPModelMsg, "/gp/model", self._on_model, LATCHED_QOS)
         for d in self.drones:
-            self.create_subscription(Odometry, f"/{d}/odom", lambda m, d=d: self._on_odom(d, m), LOCKSTEP_QOS)
+            self.create_subscription(Odometry, f"/{d}/odom", lambda m, d=d: self._on_odom(d, m), LOCKSTEP_QOS, raw=True)
         # Latched: the LinGP of tick 0 goes out before the recorder may have matched.
         self._pubs = {d: self.create_publisher(LinearizedGP, f"/{d}/lingp", LOCKSTEP_QOS) for d in self.controlled}
         self.get_logger().info(f"linearizing for {self.controlled} at {fly.linearizer.rate_hz:g} Hz of sim time")
@@ -65,13 +68,14 @@ class LinearizerNode(Node):
             # first one, which may come before the latched model) then gets a valid LinGP.
             self._publish(self._last_tick)
 
-    def _on_odom(self, drone: str, msg: Odometry) -> None:
-        t_s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+    def _on_odom(self, drone: str, data: bytes) -> None:
+        # Only the stamp and the position are needed: read them from the serialized message.
         try:
-            _, x = state_from_odometry(msg)
-            self.core.update_pose(drone, t_s, x[0:3])
+            odom = decode_odometry(data, f"/{drone}/odom")
         except LingpError:
-            pass  # a bad position is never stored: the pose goes stale and the output invalid
+            return  # unreadable: the pose goes stale and the output invalid
+        t_s = odom.t_s
+        self.core.update_pose(drone, t_s, np.array(odom.position_m))  # a non-finite one makes the output invalid
         k = round(t_s / self.period_s)
         if abs(t_s - k * self.period_s) > 1e-6 or t_s <= self._last_tick:
             return

@@ -36,9 +36,10 @@ from lingp_mpc_ros.errors import LingpError, ParameterError
 from lingp_mpc_ros.experiments.fly_params import load_fly_params
 from lingp_mpc_ros.experiments.mission import Phase, schedule
 from lingp_mpc_ros.experiments.plans import collect_plan, swap_plan
-from lingp_mpc_ros.interfaces import fill_ros_message, state_from_odometry, trajectory_reference_msg
+from lingp_mpc_ros.interfaces import fill_ros_message, trajectory_reference_msg
+from lingp_mpc_ros.interfaces.cdr_state import decode_odometry
 from lingp_mpc_ros.nodes.common import (
-    INFRASTRUCTURE_TOPICS, LATCHED_QOS, LOCKSTEP_QOS, declare_background, pin_process, spin_in_background,
+    INFRASTRUCTURE_TOPICS, LATCHED_QOS, declare_background, pin_process, spin_in_background,
 )
 from lingp_mpc_ros.planning import load_planner_params
 
@@ -76,21 +77,23 @@ class MissionNode(Node):
         self._controller_params = AsyncParameterClient(self, f"/{self.fly.lower_drone}/mpc_controller")
         self._refit = self.create_client(RefitModel, "/gp/refit")
         for d in self.drones:
-            self.create_subscription(Odometry, f"/{d}/odom", lambda m, d=d: self._on_odom(d, m), LOCKSTEP_QOS)
+            # Only the latest state matters here (depth 1), read from the serialized message.
+            self.create_subscription(Odometry, f"/{d}/odom", lambda m, d=d: self._on_odom(d, m), LATCHED_QOS, raw=True)
         # A first phase that flies with the GP starts only once a valid LinGP exists, so that it
         # never depends on whether the latched model reached the linearizer before tick 0.
         self._lingp_ready = self.phases[0].controller != "linmpc_lingp"
-        self.create_subscription(LinearizedGP, f"/{self.fly.lower_drone}/lingp", self._on_lingp, LOCKSTEP_QOS)
+        self.create_subscription(LinearizedGP, f"/{self.fly.lower_drone}/lingp", self._on_lingp, LATCHED_QOS)
         self._created_s = time.monotonic()
         self._recording = not self.recorder_node
         self.create_timer(0.02, self._advance)
 
-    def _on_odom(self, drone: str, msg: Odometry) -> None:
+    def _on_odom(self, drone: str, data: bytes) -> None:
         try:
-            t_s, x = state_from_odometry(msg)
+            odom = decode_odometry(data, f"/{drone}/odom")
         except LingpError:
             return
-        self.positions[drone] = x[0:3]
+        t_s = odom.t_s
+        self.positions[drone] = np.array(odom.position_m)
         if drone == self.fly.lower_drone:
             self.t_s = max(self.t_s, t_s)
 
@@ -182,14 +185,16 @@ class MissionNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     import rclpy
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
+
+    from lingp_mpc_ros.nodes.lean_executor import LeanExecutor
 
     rclpy.init(args=list(sys.argv if args is None else args))
     node = None
     try:
         node = MissionNode()
         pin_process(node)
-        executor = SingleThreadedExecutor()
+        executor = LeanExecutor()
         executor.add_node(node)
         spin_in_background(executor, node.background, until=lambda: node.done)
         return node.exit_code

@@ -46,16 +46,17 @@ from lingp_mpc_ros.experiments.drone_controller import CONTROLLERS, DroneControl
 from lingp_mpc_ros.experiments.fly_params import load_fly_params
 from lingp_mpc_ros.interfaces import (
     FAILSAFE_HOLD, ControllerStatus, fill_ros_message, lingp_from_msg, motor_command_msg, position_setpoint_msg,
-    state_from_odometry, status_msg, trajectory_reference_from_msg,
+    state_from_raw_odometry, status_msg, trajectory_reference_from_msg,
 )
+from lingp_mpc_ros.interfaces.cdr_state import stamp_of
 from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, run_node
 
 ALL_CONTROLLERS = CONTROLLERS + ("pid",)
 
 
 class MpcControllerNode(Node):
-    def __init__(self) -> None:
-        super().__init__("mpc_controller")
+    def __init__(self, cli_args: list[str] | None = None) -> None:
+        super().__init__("mpc_controller", cli_args=cli_args)
         self.drone = str(self.declare_parameter("drone", "cf1").value)
         self.neighbour = str(self.declare_parameter("neighbour", "cf2").value) or None
         controller = str(self.declare_parameter("controller", "linmpc_lingp").value)
@@ -79,17 +80,18 @@ class MpcControllerNode(Node):
         self._latest_neighbour_t = -math.inf
         self._answered = False
         self._waiting: Optional[tuple[float, np.ndarray, float]] = None  # (t_s, x, wall deadline)
-        self._unanswered: Optional[Odometry] = None
+        self._unanswered: Optional[bytes] = None  # a serialized Odometry
 
         # Creation order matters: when several messages are ready at once the executor takes
         # them in this order, so a tick's LinGP and the neighbour's state are seen before
         # this drone's odometry of the next tick.
         if self.neighbour:
-            self.create_subscription(Odometry, f"/{self.neighbour}/odom", self._on_neighbour_odom, LOCKSTEP_QOS)
+            self.create_subscription(Odometry, f"/{self.neighbour}/odom", self._on_neighbour_odom, LOCKSTEP_QOS, raw=True)
             self.create_subscription(TrajectoryReference, f"/{self.neighbour}/reference", self._on_neighbour_reference, LATCHED_QOS)
         self.create_subscription(TrajectoryReference, f"/{self.drone}/reference", self._on_reference, LATCHED_QOS)
         self.create_subscription(LinearizedGP, f"/{self.drone}/lingp", self._on_lingp, LOCKSTEP_QOS)
-        self.create_subscription(Odometry, f"/{self.drone}/odom", self._on_odom, LOCKSTEP_QOS)
+        # Odometry arrives serialized and is read by interfaces.cdr_state: the 100 Hz path.
+        self.create_subscription(Odometry, f"/{self.drone}/odom", self._on_odom, LOCKSTEP_QOS, raw=True)
         self._motor_pub = self.create_publisher(MotorCommand, f"/{self.drone}/cmd_motors", LOCKSTEP_QOS)
         self._setpoint_pub = self.create_publisher(PositionSetpoint, f"/{self.drone}/cmd_position", LOCKSTEP_QOS)
         self._status_pub = self.create_publisher(ControllerStatusMsg, f"/{self.drone}/status", QoSProfile(depth=100))
@@ -137,9 +139,9 @@ class MpcControllerNode(Node):
             return
         self._control_if_inputs_arrived()
 
-    def _on_neighbour_odom(self, msg: Odometry) -> None:
+    def _on_neighbour_odom(self, data: bytes) -> None:
         try:
-            t_s, x = state_from_odometry(msg)
+            t_s, x = state_from_raw_odometry(data)
         except LingpError:
             return  # a broken neighbour state is simply not used; the prediction goes stale
         self._neighbour_odoms.append((t_s, x[0:3]))
@@ -157,15 +159,19 @@ class MpcControllerNode(Node):
         self._latest_lingp_t = max(self._latest_lingp_t, lingp.t_s)
         self._control_if_inputs_arrived()
 
-    def _on_odom(self, msg: Odometry) -> None:
+    def _on_odom(self, data: bytes) -> None:
         if self.reference is None:
-            self._unanswered = msg
+            self._unanswered = data
             return
-        t_s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        try:
+            t_s = stamp_of(data, f"/{self.drone}/odom")
+        except LingpError as exc:
+            self.get_logger().error(f"{self.drone}: unreadable odometry ({exc}): not answered", throttle_duration_sec=1.0)
+            return  # no stamp, no tick to answer: the bridge's lockstep timeout steps on
         if self._waiting is not None:
             self._end_wait("the next odometry came first")  # every tick gets its answer, in order
         try:
-            _, x = state_from_odometry(msg)
+            _, x = state_from_raw_odometry(data)
         except LingpError as exc:
             x = np.full(12, np.nan)
             self.get_logger().error(f"{self.drone}: bad odometry at t={t_s:.3f} s ({exc}): holding", throttle_duration_sec=1.0)
