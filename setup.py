@@ -22,6 +22,7 @@ EXECUTABLES = {
     "bo_supervisor": "lingp_mpc_ros.nodes.bo_supervisor:main",
     "episode_runner": "lingp_mpc_ros.nodes.episode_runner:main",
     "mission": "lingp_mpc_ros.nodes.mission:main",
+    "node_container": "lingp_mpc_ros.nodes.container:main",
     "recorder": "lingp_mpc_ros.nodes.recorder:main",
     "replayer": "lingp_mpc_ros.nodes.replayer:main",
     "lingp": "lingp_mpc_ros.cli:main",

@@ -8,8 +8,9 @@ linearizer, two controllers, mission, recorder) and reads the recorder's bag:
   of /cf1/odom of tick k (the bridge publishes the odometry, the controller answers it);
 
 and, as the baseline in the same run, the real-time factor of the in-process runner on the
-same plan (the ratio shows what the processes and DDS cost). Targets: >= 2x real time and a
-median latency <= 2 ms.
+same plan (the ratio shows what the processes and DDS cost). Flown twice: with the nodes
+grouped as params/layout.yaml says (the default of `lingp demo` and the tests), and with one
+process per node. Targets: >= 2x real time and a median latency <= 2 ms.
 
     .venv/bin/python bench/bench_graph.py [--model model.npz]
 """
@@ -34,6 +35,7 @@ from lingp_mpc_ros.cli import main as lingp  # noqa: E402
 from lingp_mpc_ros.experiments.runner import run_flight  # noqa: E402
 from lingp_mpc_ros.gp.model import GPModel  # noqa: E402
 from tests.harness import RosGraph  # noqa: E402
+from lingp_mpc_ros.launcher import process_layout  # noqa: E402
 from tests.nodes.graph import FLY, LOWER, UPPER, mission_plan, start_graph, stop_recording  # noqa: E402
 
 
@@ -46,10 +48,46 @@ def stamped_publish_times(bag: Path, topic: str) -> dict[int, int]:
     return out
 
 
+def fly_graph(tmp: Path, model: Path, layout: dict[str, tuple[str, ...]], name: str) -> dict[str, float | np.ndarray]:
+    """One lockstep swap through the graph grouped as ``layout``; the figures of its bag."""
+    (tmp / name).mkdir()
+    graph = RosGraph(log_dir=tmp / name)
+    bag = tmp / f"{name}.mcap"
+    plan = mission_plan()
+    try:
+        procs = start_graph(graph, tmp, model, bag, layout=layout)
+        assert procs["mission"].popen.wait(timeout=600) == 0, procs["mission"].output()
+        stop_recording(procs, layout)
+    finally:
+        graph.close()
+    clock = stamped_publish_times(bag, "/clock")
+    odom = stamped_publish_times(bag, f"/{LOWER}/odom")
+    cmd = stamped_publish_times(bag, f"/{LOWER}/cmd_motors")
+    upper_cmd = stamped_publish_times(bag, f"/{UPPER}/cmd_position")
+    # The flight proper: from the tick after the first answered one (tick 0's /clock goes out
+    # at start-up, seconds before the mission releases the controllers) to the planned end.
+    t_first = sorted(cmd)[1]
+    t_last = min(max(cmd), int(plan.duration_s * 1e9))
+    ticks = sorted(k for k in clock if t_first <= k < t_last)
+    on_lingp = np.array([k % round(1e9 / FLY.linearizer.rate_hz) == 0 for k in ticks[:-1]])
+    tick_ms = np.diff([clock[k] for k in ticks]) * 1e-6
+    return {
+        "sim_s": (t_last - t_first) * 1e-9,
+        "wall_s": (clock[t_last] - clock[t_first]) * 1e-9,
+        "latency_ms": np.array([(cmd[k] - odom[k]) * 1e-6 for k in cmd if k in odom and t_first <= k <= t_last]),
+        "upper_ms": np.array([(upper_cmd[k] - odom[k]) * 1e-6 for k in upper_cmd if k in odom and t_first <= k <= t_last]),
+        # Bridge turnaround: last answer of tick k -> /clock of tick k+1 (stepping and publishing).
+        "turnaround_ms": np.array([(clock[b] - max(cmd.get(a, 0), upper_cmd.get(a, 0))) * 1e-6
+                                   for a, b in zip(ticks[:-1], ticks[1:]) if a in cmd and a in upper_cmd]),
+        "tick_ms": tick_ms, "lingp_tick_ms": tick_ms[on_lingp], "other_tick_ms": tick_ms[~on_lingp],
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", help="GP model (.npz); default: fly a collection and fit one")
     args = parser.parse_args()
+    layouts = {"params/layout.yaml": process_layout(), "one process per node": {}}
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         model = Path(args.model) if args.model else None
@@ -62,43 +100,20 @@ def main() -> None:
         start = time.perf_counter()
         run_flight(plan, "linmpc_lingp", "realistic", seed=0, gp_model=GPModel.load(model))
         inproc_rtf = plan.duration_s / (time.perf_counter() - start)
-
-        graph = RosGraph(log_dir=tmp)
-        bag = tmp / "graph.mcap"
-        try:
-            procs = start_graph(graph, tmp, model, bag)
-            assert procs["mission"].popen.wait(timeout=600) == 0, procs["mission"].output()
-            stop_recording(procs)
-        finally:
-            graph.close()
-        clock = stamped_publish_times(bag, "/clock")
-        odom = stamped_publish_times(bag, f"/{LOWER}/odom")
-        cmd = stamped_publish_times(bag, f"/{LOWER}/cmd_motors")
-        upper_cmd = stamped_publish_times(bag, f"/{UPPER}/cmd_position")
-        # The flight proper: from the tick after the first answered one (tick 0's /clock goes out
-        # at start-up, seconds before the mission releases the controllers) to the planned end.
-        t_first = sorted(cmd)[1]
-        t_last = min(max(cmd), int(plan.duration_s * 1e9))
-        sim_s = (t_last - t_first) * 1e-9
-        wall_s = (clock[t_last] - clock[t_first]) * 1e-9
-        latency_ms = np.array([(cmd[k] - odom[k]) * 1e-6 for k in cmd if k in odom and t_first <= k <= t_last])
-        upper_ms = np.array([(upper_cmd[k] - odom[k]) * 1e-6 for k in upper_cmd if k in odom and t_first <= k <= t_last])
-        ticks = sorted(k for k in clock if t_first <= k < t_last)
-        # Bridge turnaround: last answer of tick k -> /clock of tick k+1 (stepping and publishing).
-        turnaround_ms = np.array([(clock[b] - max(cmd.get(a, 0), upper_cmd.get(a, 0))) * 1e-6
-                                  for a, b in zip(ticks[:-1], ticks[1:]) if a in cmd and a in upper_cmd])
-        tick_ms = np.diff([clock[k] for k in ticks]) * 1e-6
-        on_lingp = np.array([k % round(1e9 / FLY.linearizer.rate_hz) == 0 for k in ticks[:-1]])
-    graph_rtf = sim_s / wall_s
+        figures = {name: fly_graph(tmp, model, layout, f"graph{i}") for i, (name, layout) in enumerate(layouts.items())}
     print(f"in-process runner (baseline): {inproc_rtf:.2f}x real time")
-    print(f"graph, lockstep, 2 drones at 100 Hz: {graph_rtf:.2f}x real time ({sim_s:.2f} s sim in {wall_s:.2f} s); "
-          f"{graph_rtf / inproc_rtf:.3f} of the baseline   [target >= 2x]")
-    print(f"wall time per tick: mean {tick_ms.mean():.2f} ms, median {np.median(tick_ms):.2f} ms; "
-          f"ticks with a new LinGP {tick_ms[on_lingp].mean():.2f} ms, the others {tick_ms[~on_lingp].mean():.2f} ms")
-    print(f"odom -> cmd_motors latency: median {np.median(latency_ms):.3f} ms, p95 {np.percentile(latency_ms, 95):.3f} ms "
-          f"over {latency_ms.size} ticks   [target median <= 2 ms]")
-    print(f"  upper drone (PID setpoint) odom -> cmd_position: median {np.median(upper_ms):.3f} ms; "
-          f"bridge turnaround (last answer -> next /clock): median {np.median(turnaround_ms):.3f} ms")
+    for name, f in figures.items():
+        rtf = f["sim_s"] / f["wall_s"]
+        print(f"graph, lockstep, 2 drones at 100 Hz, {name} {dict(layouts[name])}:")
+        print(f"  {rtf:.2f}x real time ({f['sim_s']:.2f} s sim in {f['wall_s']:.2f} s); "
+              f"{rtf / inproc_rtf:.3f} of the baseline   [target >= 2x]")
+        print(f"  wall time per tick: mean {f['tick_ms'].mean():.2f} ms, median {np.median(f['tick_ms']):.2f} ms; "
+              f"ticks with a new LinGP {f['lingp_tick_ms'].mean():.2f} ms, the others {f['other_tick_ms'].mean():.2f} ms")
+        latency = f["latency_ms"]
+        print(f"  odom -> cmd_motors latency: median {np.median(latency):.3f} ms, p95 {np.percentile(latency, 95):.3f} ms "
+              f"over {latency.size} ticks   [target median <= 2 ms]")
+        print(f"  upper drone (PID setpoint) odom -> cmd_position: median {np.median(f['upper_ms']):.3f} ms; "
+              f"bridge turnaround (last answer -> next /clock): median {np.median(f['turnaround_ms']):.3f} ms")
 
 
 if __name__ == "__main__":

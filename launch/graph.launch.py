@@ -1,8 +1,10 @@
 """The lingp_mpc_ros node graph for a real ROS 2 install: ``ros2 launch lingp_mpc_ros graph.launch.py``.
 
-The same processes and parameters as ``lingp demo`` (lingp_mpc_ros/cli/cmd_demo.py), which
-is what runs here, where ``ros2 launch`` is not available: recorder, sim_bridge (lockstep),
-gp_force_estimator, linearizer, one mpc_controller per drone and the mission node.
+The same nodes and parameters as ``lingp demo`` (lingp_mpc_ros/cli/cmd_demo.py), which is
+what runs here, where ``ros2 launch`` is not available: recorder, sim_bridge (lockstep),
+gp_force_estimator, linearizer, one mpc_controller per drone and the mission node, here one
+process per node; ``lingp demo`` runs the bridge, the linearizer and the controllers in one
+``node_container`` process (params/layout.yaml), which is faster on a small machine.
 Arguments: preset (realistic|paper), seed, dz, bag (output .mcap path).
 """
 

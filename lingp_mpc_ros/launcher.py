@@ -111,6 +111,16 @@ def ros_args(params_files: Sequence[str] = (), params: dict[str, object] | None 
     return out
 
 
+def container_args(nodes: Sequence[tuple[str, list[str]]]) -> list[str]:
+    """Arguments of ``node_container`` for (node kind, its ``ros_args``) pairs."""
+    from lingp_mpc_ros.nodes.container import SEPARATOR
+
+    out: list[str] = []
+    for kind, args in nodes:
+        out += ([SEPARATOR] if out else []) + [kind, *args]
+    return out
+
+
 def _ros_value(value: object) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
@@ -121,22 +131,58 @@ def _ros_value(value: object) -> str:
     return str(value)
 
 
-def core_placement() -> dict[str, str]:
-    """Role -> ``cpus`` parameter value from params/placement.yaml ({} if disabled or too few usable cores).
+#: Nodes of the lockstep that may share a process (params/layout.yaml); the rest run alone.
+LOCKSTEP_ROLES = ("sim_bridge", "linearizer", "lower_controller", "upper_controller")
 
-    Roles: ``sim_bridge``, ``upper_controller``, ``lower_controller``, ``linearizer``.
-    """
+
+def process_layout(path: Path | None = None) -> dict[str, tuple[str, ...]]:
+    """Container name -> the roles (:data:`LOCKSTEP_ROLES`) it hosts, from params/layout.yaml."""
     from lingp_mpc_ros.params import load_yaml, params_dir
 
-    path = params_dir() / "placement.yaml"
-    data = load_yaml(path)
-    usable = sorted(os.sched_getaffinity(0))
-    min_cores = int(data.get("min_cores", 2))
-    if not data.get("enabled", False) or len(usable) < min_cores:
-        return {}
-    placement = {}
-    for role, index in (data.get("cores") or {}).items():
-        if not isinstance(index, int) or not 0 <= index < min_cores:
-            raise LingpError(f"{path}: cores.{role}={index!r}: expected an integer in 0..{min_cores - 1}")
-        placement[role] = str(usable[index])
-    return placement
+    path = path or params_dir() / "layout.yaml"
+    containers = load_yaml(path).get("containers") or {}
+    if not isinstance(containers, dict):
+        raise LingpError(f"{path}: containers={containers!r}: expected a mapping of name -> list of roles")
+    layout: dict[str, tuple[str, ...]] = {}
+    seen: dict[str, str] = {}
+    for name, roles in containers.items():
+        if not isinstance(roles, list) or not roles:
+            raise LingpError(f"{path}: containers.{name}={roles!r}: expected a non-empty list of roles from {LOCKSTEP_ROLES}")
+        for role in roles:
+            if role not in LOCKSTEP_ROLES:
+                raise LingpError(f"{path}: containers.{name}: role {role!r}: expected one of {LOCKSTEP_ROLES}")
+            if role in seen:
+                raise LingpError(f"{path}: containers.{name}: role {role!r} is already in container {seen[role]!r}")
+            seen[role] = name
+        layout[str(name)] = tuple(roles)
+    return layout
+
+
+def group_into_processes(nodes: dict[str, tuple[str, list[str]]],
+                         layout: dict[str, tuple[str, ...]]) -> dict[str, tuple[str, list[str]]]:
+    """Role -> (executable, its arguments) -> process name -> (executable, arguments).
+
+    The roles of a container of ``layout`` become one ``node_container`` process named after
+    the container, in the place of its first role; every other role is a process of its own,
+    named after the role. Containers whose roles are not all in ``nodes`` are ignored.
+    """
+    from lingp_mpc_ros.nodes.container import NODE_KINDS
+
+    container_of = {role: name for name, roles in layout.items() if set(roles) <= set(nodes) for role in roles}
+    processes: dict[str, tuple[str, list[str]]] = {}
+    for role, (exe, args) in nodes.items():
+        name = container_of.get(role)
+        if name is None:
+            processes[role] = (exe, args)
+        elif name not in processes:
+            members = [nodes[r] for r in layout[name]]
+            unknown = [e for e, _ in members if e not in NODE_KINDS]
+            if unknown:
+                raise LingpError(f"container {name!r}: executables {unknown} cannot share a process; expected {sorted(NODE_KINDS)}")
+            processes[name] = ("node_container", container_args(members))
+    return processes
+
+
+def process_of(role: str, layout: dict[str, tuple[str, ...]]) -> str:
+    """Name of the process that runs ``role`` (see :func:`group_into_processes`)."""
+    return next((name for name, roles in layout.items() if role in roles), role)

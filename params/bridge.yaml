@@ -19,4 +19,4 @@
     real_time_factor: 1.0         # realtime mode: sim seconds per wall second
     hover_start: false            # start with the rotors at hover speed (drones in the air) instead of at rest
     warn_throttle_s: 1.0          # at most one warning per drone and reason in this wall time
-    cpus: ""                      # cores this process may run on, taskset style ("0", "0,1"); "" = any (params/placement.yaml)
+    cpus: ""                      # cores this process may run on, taskset style ("0", "0,1"); "" = any

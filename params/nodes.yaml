@@ -9,7 +9,7 @@
     lingp_wait_s: 0.2          # at a LinGP tick, wall time to wait for that tick's LinGP before going on
     neighbour_wait_s: 0.2      # wall time to wait for the neighbour's odometry of the previous tick before going on
     startup_wait_s: 5.0        # first answer: wall time to wait for the first LinGP and the neighbour's reference
-    cpus: ""                   # cores this process may run on, taskset style ("1", "0,1"); "" = any (params/placement.yaml)
+    cpus: ""                   # cores this process may run on, taskset style ("1", "0,1"); "" = any
 /linearizer:
   ros__parameters:
     drones: [cf1, cf2]         # every drone whose position enters a relative position

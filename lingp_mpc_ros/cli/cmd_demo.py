@@ -4,7 +4,9 @@ Graph: ``recorder`` (everything to ``runs/<timestamp>/run.mcap``), ``sim_bridge`
 (lockstep), ``gp_force_estimator``, ``linearizer``, one ``mpc_controller`` per drone (the
 lower drone LinMPC, the upper one the onboard PID on its setpoints) and ``mission``, which
 flies a data-collection phase, has the GP fitted, then the swap at ``--dz`` without and
-with the GP. Prints the summary table and writes ``z_tracking.png`` next to the bag.
+with the GP. The bridge, the linearizer and the controllers share one process as
+params/layout.yaml says (``containers: {}`` there: one process per node). Prints the
+summary table and writes ``z_tracking.png`` next to the bag.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from lingp_mpc_ros.experiments.fly_params import load_fly_params
     from lingp_mpc_ros.experiments.graph_report import phase_reports, plot_z_tracking, summary_table
-    from lingp_mpc_ros.launcher import Launcher, core_placement, ros_args
+    from lingp_mpc_ros.launcher import Launcher, group_into_processes, process_layout, ros_args
     from lingp_mpc_ros.params import params_dir
 
     fly = load_fly_params()
@@ -44,18 +46,21 @@ def run(args: argparse.Namespace) -> int:
         env["ROS_DOMAIN_ID"] = str(1 + os.getpid() % 100)  # keep concurrent demos apart
     started = time.monotonic()
     print(f"lingp demo: run folder {run_dir} (logs in {run_dir / 'logs'})", flush=True)
-    cpus = core_placement()
+    nodes = {
+        "recorder": ("recorder", ros_args(params={"output": str(bag), "use_sim_time": True})),
+        "sim_bridge": ("sim_bridge", ros_args([params_dir() / "bridge.yaml"], {
+            "mode": "lockstep", "downwash_preset": args.preset, "seed": args.seed, "lockstep_drones": [lower, upper]})),
+        "gp_force_estimator": ("gp_force_estimator", ros_args([nodes_yaml])),
+        "linearizer": ("linearizer", ros_args([nodes_yaml])),
+        "lower_controller": ("mpc_controller", ros_args([nodes_yaml], {"drone": lower, "neighbour": upper},
+                                                        namespace=f"/{lower}")),
+        "upper_controller": ("mpc_controller", ros_args([nodes_yaml], {"drone": upper, "neighbour": "", "controller": "pid"},
+                                                        namespace=f"/{upper}")),
+    }
     with Launcher(run_dir / "logs", env) as launch:
-        launch.start("recorder", "recorder", *ros_args(params={"output": str(bag), "use_sim_time": True}))
-        launch.start("sim_bridge", "sim_bridge", *ros_args([params_dir() / "bridge.yaml"], {
-            "mode": "lockstep", "downwash_preset": args.preset, "seed": args.seed, "lockstep_drones": [lower, upper],
-            "cpus": cpus.get("sim_bridge", "")}))
-        launch.start("gp_force_estimator", "gp_force_estimator", *ros_args([nodes_yaml]))
-        launch.start("linearizer", "linearizer", *ros_args([nodes_yaml], {"cpus": cpus.get("linearizer", "")}))
-        launch.start(f"mpc_{lower}", "mpc_controller", *ros_args([nodes_yaml], {
-            "drone": lower, "neighbour": upper, "cpus": cpus.get("lower_controller", "")}, namespace=f"/{lower}"))
-        launch.start(f"mpc_{upper}", "mpc_controller", *ros_args([nodes_yaml], {
-            "drone": upper, "neighbour": "", "controller": "pid", "cpus": cpus.get("upper_controller", "")}, namespace=f"/{upper}"))
+        # params/layout.yaml: the lockstep's nodes share one process by default.
+        for name, (exe, node_args) in group_into_processes(nodes, process_layout()).items():
+            launch.start(name, exe, *node_args)
         mission = launch.start("mission", "mission", *ros_args([nodes_yaml], {"dz_m": args.dz}))
         code = launch.wait(mission, args.timeout)
         if code != 0:

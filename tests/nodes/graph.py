@@ -10,7 +10,7 @@ import yaml
 from lingp_mpc_ros.experiments.fly_params import load_fly_params
 from lingp_mpc_ros.experiments.mission import Phase, schedule
 from lingp_mpc_ros.experiments.plans import FlightPlan, swap_plan
-from lingp_mpc_ros.launcher import core_placement, ros_args
+from lingp_mpc_ros.launcher import group_into_processes, process_layout, process_of, ros_args
 from lingp_mpc_ros.params import load_yaml, params_dir
 from lingp_mpc_ros.planning import load_planner_params
 
@@ -41,33 +41,35 @@ def mission_plan() -> FlightPlan:
     return FlightPlan("swap", sched.tracks, sched.t_end_s, sched.metric_window_s)
 
 
-def start_graph(ros_graph, tmp_path: Path, model: Path, bag: Path, seed: int = 0, lingp_wait_s: float = 0.2):
-    """All processes of one swap flight with LinMPC-LinGP from a fitted model; returns them by name."""
+def start_graph(ros_graph, tmp_path: Path, model: Path, bag: Path, seed: int = 0, lingp_wait_s: float = 0.2,
+                layout: dict[str, tuple[str, ...]] | None = None):
+    """All processes of one swap flight with LinMPC-LinGP from a fitted model, grouped as ``layout``
+    says (default: params/layout.yaml; ``{}``: one process per node); returns them by process
+    name (:func:`~lingp_mpc_ros.launcher.process_of` finds a role's)."""
     nodes_yaml = params_dir() / "nodes.yaml"
-    sim_config = swap_start_sim_config(tmp_path)
-    cpus = core_placement()
-    procs = {}
-    procs["recorder"] = ros_graph.start("recorder", *ros_args(params={"output": str(bag), "use_sim_time": True,
-                                                                      "exclude": ["/rosout", "/parameter_events"]}))
-    procs["sim_bridge"] = ros_graph.start("sim_bridge", *ros_args([params_dir() / "bridge.yaml"], {
-        "sim_config": str(sim_config), "hover_start": True, "seed": seed, "downwash_preset": "realistic",
-        "lockstep_drones": [LOWER, UPPER], "cpus": cpus.get("sim_bridge", "")}))
-    procs["gp_force_estimator"] = ros_graph.start("gp_force_estimator", *ros_args([nodes_yaml], {"initial_model": str(model)}))
-    procs["linearizer"] = ros_graph.start("linearizer", *ros_args([nodes_yaml], {"publish_without_model": False, "cpus": cpus.get("linearizer", "")}))
-    procs["mpc_lower"] = ros_graph.start("mpc_controller", *ros_args([nodes_yaml], {
-        "drone": LOWER, "neighbour": UPPER, "controller": "linmpc_lingp", "lingp_wait_s": lingp_wait_s,
-        "cpus": cpus.get("lower_controller", "")}, namespace=f"/{LOWER}"))
-    procs["mpc_upper"] = ros_graph.start("mpc_controller", *ros_args([nodes_yaml], {
-        "drone": UPPER, "neighbour": "", "controller": "pid", "cpus": cpus.get("upper_controller", "")},
-        namespace=f"/{UPPER}"))
-    procs["mission"] = ros_graph.start("mission", *ros_args([nodes_yaml], {
-        "phases": ["swap:linmpc_lingp"], "dz_m": DZ_M, "lead_s": LEAD_S, "transition_s": TRANSITION_S,
-        "refit_after_collect": False}))
-    return procs
+    nodes = {
+        "recorder": ("recorder", ros_args(params={"output": str(bag), "use_sim_time": True,
+                                                  "exclude": ["/rosout", "/parameter_events"]})),
+        "sim_bridge": ("sim_bridge", ros_args([params_dir() / "bridge.yaml"], {
+            "sim_config": str(swap_start_sim_config(tmp_path)), "hover_start": True, "seed": seed,
+            "downwash_preset": "realistic", "lockstep_drones": [LOWER, UPPER]})),
+        "gp_force_estimator": ("gp_force_estimator", ros_args([nodes_yaml], {"initial_model": str(model)})),
+        "linearizer": ("linearizer", ros_args([nodes_yaml], {"publish_without_model": False})),
+        "lower_controller": ("mpc_controller", ros_args([nodes_yaml], {
+            "drone": LOWER, "neighbour": UPPER, "controller": "linmpc_lingp", "lingp_wait_s": lingp_wait_s},
+            namespace=f"/{LOWER}")),
+        "upper_controller": ("mpc_controller", ros_args([nodes_yaml], {"drone": UPPER, "neighbour": "", "controller": "pid"},
+                                                        namespace=f"/{UPPER}")),
+        "mission": ("mission", ros_args([nodes_yaml], {
+            "phases": ["swap:linmpc_lingp"], "dz_m": DZ_M, "lead_s": LEAD_S, "transition_s": TRANSITION_S,
+            "refit_after_collect": False})),
+    }
+    layout = process_layout() if layout is None else layout
+    return {name: ros_graph.start(exe, *args) for name, (exe, args) in group_into_processes(nodes, layout).items()}
 
 
-def stop_recording(procs) -> int:
-    """Stop the bridge (the stream ends), then the recorder, which first stores what it was sent;
-    returns the recorder's exit code."""
-    procs["sim_bridge"].stop()
+def stop_recording(procs, layout: dict[str, tuple[str, ...]] | None = None) -> int:
+    """Stop the bridge's process (the stream ends), then the recorder, which first stores what it
+    was sent; returns the recorder's exit code."""
+    procs[process_of("sim_bridge", process_layout() if layout is None else layout)].stop()
     return procs["recorder"].stop()

@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 from lingp_mpc_ros.bag import bag_info
+from lingp_mpc_ros.launcher import process_layout
 from tests.harness import ros_env, next_domain_id, wait_until
 
 
@@ -48,7 +49,9 @@ def test_ctrl_c_stops_the_whole_graph_and_closes_the_bag(tmp_path):
 
         wait_until(flying, timeout_s=120, what="the mission's first phase", poll_s=0.2)
         children = _descendants(demo.pid)
-        assert len(children) >= 7, children  # recorder, bridge, estimator, linearizer, 2 controllers, mission
+        # recorder, bridge, estimator, linearizer, 2 controllers, mission; a container of params/layout.yaml hosts several
+        n_processes = 7 - sum(len(roles) - 1 for roles in process_layout().values())
+        assert len(children) >= n_processes, children
         demo.send_signal(signal.SIGINT)
         output, _ = demo.communicate(timeout=60)
     finally:

@@ -162,7 +162,8 @@ def test_killed_linearizer_and_nan_odometry_are_survived(ros_graph, tmp_path, co
     from lingp_mpc_ros.nodes.common import LOCKSTEP_QOS
 
     _, model, _ = collected
-    procs = start_graph(ros_graph, tmp_path, model, tmp_path / "faults.mcap")
+    # One process per node: the linearizer can be killed alone (and this layout is flown too).
+    procs = start_graph(ros_graph, tmp_path, model, tmp_path / "faults.mcap", layout={})
     probe = ros_graph.probe
     statuses: list = []
     probe.node.create_subscription(ControllerStatus, f"/{LOWER}/status", lambda m: statuses.append(status_from_msg(m)), 1000)
@@ -192,4 +193,4 @@ def test_killed_linearizer_and_nan_odometry_are_survived(ros_graph, tmp_path, co
     assert after and all(s.failsafe == FAILSAFE_NOMINAL_MPC and not s.lingp_used for s in after)
     first_nominal = min(s.t_s for s in statuses if s.t_s > last_lingp_t and s.failsafe == FAILSAFE_NOMINAL_MPC)
     assert first_nominal - last_lingp_t <= 0.3 + 0.011  # the limit, resolved at the 100 Hz control ticks
-    assert procs["mpc_lower"].running and procs["sim_bridge"].running
+    assert procs["lower_controller"].running and procs["sim_bridge"].running

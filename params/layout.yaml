@@ -1,0 +1,13 @@
+# Which nodes of the lockstep graph share a process, as `lingp demo`, the node tests and
+# bench/bench_graph.py start them: each container is one `node_container` process hosting the
+# listed roles, the same node classes with their own names, namespaces and parameters, talking
+# over the same topics. Roles: sim_bridge, linearizer, lower_controller, upper_controller; a role
+# in no container runs in a process of its own (`containers: {}`: one process per node). The
+# estimator, the mission and the recorder always have their own (they are batched and niced).
+#
+# Why one process: the lockstep is a chain (bridge -> controllers -> bridge) that cannot run in
+# parallel anyway, and on 2 cores every process it wakes costs ~0.3-0.4 ms of CPU per message
+# (bench/bench_executor.py). bench/bench_graph.py on the 2-core VM: 2.9x real time and a median
+# odom -> command latency of 1.4 ms with this container; 1.3x and 2.6 ms with one process per node.
+containers:
+  lockstep: [sim_bridge, linearizer, lower_controller, upper_controller]
