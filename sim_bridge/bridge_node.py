@@ -36,10 +36,11 @@ from lingp_mpc_ros.nodes.common import LOCKSTEP_QOS
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool
 
-from lingp_mpc_ros.interfaces import fill_ros_message, motor_command_from_msg, position_setpoint_from_msg
-from lingp_mpc_ros.interfaces.cdr_state import encode_clock, encode_odometry, encode_pose_stamped
+from lingp_mpc_ros.interfaces import (
+    fill_ros_message, motor_command_from_msg, odometry_bytes, pose_bytes, position_setpoint_from_msg,
+)
+from lingp_mpc_ros.interfaces.cdr_state import encode_clock
 from lingp_mpc_ros.interfaces.fields import header, seconds_to_ns
-from lingp_mpc_ros.interfaces.state_msgs import WORLD_FRAME, rotate_by_quaternion
 from lingp_mpc_ros.nodes.common import run_node
 from lingp_mpc_ros.errors import ParameterError
 from sim_bridge.commands import MotorCommand, SetpointCommand
@@ -199,17 +200,14 @@ class SimBridge(Node):
     def _publish_state(self, t_s, states, estimates, mocap, result: StepResult | None) -> None:
         # /clock first (the recorder's log time), then what the controllers answer (odometry),
         # then the rest: each publish costs ~0.1-0.3 ms, and the lockstep waits on the answers.
-        # The state stream goes out serialized by interfaces.cdr_state (rclpy's message classes
-        # cost more than the rest of the publish); the frames are those of odometry_msg/pose_msg.
+        # The state stream goes out serialized (interfaces.cdr_state): building rclpy's message
+        # objects would cost more than the rest of the publish.
         self._clock_pub.publish(encode_clock(t_s))
         for i, n in enumerate(self.names):
-            q = estimates.quaternion_xyzw[i]
-            v_body = rotate_by_quaternion(q, estimates.velocity_mps[i], inverse=True)
-            self._odom_pubs[n].publish(encode_odometry(t_s, WORLD_FRAME, n, estimates.position_m[i], q, v_body,
-                                                       estimates.angular_velocity_body_radps[i]))
+            self._odom_pubs[n].publish(odometry_bytes(t_s, n, estimates.position_m[i], estimates.quaternion_xyzw[i],
+                                                      estimates.velocity_mps[i], estimates.angular_velocity_body_radps[i]))
         for sample in mocap:
-            self._pose_pubs[sample.drone].publish(
-                encode_pose_stamped(sample.stamp_s, WORLD_FRAME, sample.position_m, sample.quaternion_xyzw))
+            self._pose_pubs[sample.drone].publish(pose_bytes(sample.stamp_s, sample.position_m, sample.quaternion_xyzw))
         for i, n in enumerate(self.names):
             self._status_pubs[n].publish(self._status(n, i, t_s, result))
 

@@ -19,8 +19,9 @@ from lingp_mpc_ros.interfaces.gp_model_msgs import gp_model_dict_from_msg, gp_mo
 from lingp_mpc_ros.interfaces.lingp_msgs import LinGPTerm, StampedLinGP, lingp_from_msg, lingp_msg, lingp_terms
 from lingp_mpc_ros.interfaces.reference_msgs import ReferenceTrack, trajectory_reference_from_msg, trajectory_reference_msg
 from lingp_mpc_ros.interfaces.state_msgs import (
-    clock_from_msg, clock_msg, odometry_from_msg, odometry_from_raw, odometry_from_state, odometry_msg, pose_from_msg,
-    pose_msg, quaternion_to_rpy, rpy_to_quaternion, state_from_odometry, state_from_raw_odometry,
+    clock_from_msg, clock_msg, odometry_bytes, odometry_from_msg, odometry_from_raw, odometry_from_state, odometry_msg,
+    pose_bytes, pose_from_msg, pose_msg, quaternion_to_rpy, rpy_to_quaternion, state_from_odometry,
+    state_from_raw_odometry,
 )
 from lingp_mpc_ros.interfaces.status_msgs import (
     FAILSAFE_HOLD, FAILSAFE_LQR, FAILSAFE_NOMINAL_MPC, FAILSAFE_NONE, ControllerStatus, status_from_msg, status_msg,
@@ -32,7 +33,7 @@ __all__ = [
     "ControllerStatus", "LinGPTerm", "ReferenceTrack", "StampedLinGP", "clock_from_msg", "clock_msg",
     "drone_of_topic", "drone_topic", "fill_ros_message", "get", "gp_model_dict_from_msg", "gp_model_from_msg",
     "gp_model_msg", "lingp_from_msg", "lingp_msg", "lingp_terms", "motor_command_from_msg", "motor_command_msg",
-    "odometry_from_msg", "odometry_from_raw", "odometry_from_state", "odometry_msg", "pose_from_msg", "pose_msg",
+    "odometry_bytes", "odometry_from_msg", "odometry_from_raw", "odometry_from_state", "odometry_msg", "pose_bytes", "pose_from_msg", "pose_msg",
     "position_setpoint_from_msg", "position_setpoint_msg", "quaternion_to_rpy", "rpy_to_quaternion",
     "seconds_to_ns", "stamp_from_header", "state_from_odometry", "state_from_raw_odometry", "status_from_msg", "status_msg",
     "trajectory_point", "trajectory_point_from_msg", "trajectory_reference_from_msg", "trajectory_reference_msg",

@@ -106,38 +106,38 @@ def _read_string(data: bytes, offset: int, field: str) -> tuple[str, int]:
     return data[start:start + length - 1].decode(errors="replace"), offset + 4 + length
 
 
+def _read_header(data: bytes, what: str) -> tuple[float, str, int]:
+    """The leading ``std_msgs/Header``: (stamp s, frame_id, offset of the next field)."""
+    if data[:2] != ENCAPSULATION_LE[:2]:
+        raise DataError(f"{what}: encapsulation {data[:4].hex()!r}: expected {ENCAPSULATION_LE.hex()!r} (little-endian CDR)")
+    sec, nanosec = _STAMP.unpack_from(data, _HEADER_LEN)
+    frame_id, offset = _read_string(data, 8, f"{what}.header.frame_id")
+    return sec + nanosec * 1e-9, frame_id, offset
+
+
 def decode_odometry(data: bytes, what: str = "Odometry") -> OdometryFields:
     """The fields of a serialized ``nav_msgs/Odometry`` (covariances skipped); DataError names what is wrong."""
     data = bytes(data)
-    _check_encapsulation(data, what)
     try:
-        sec, nanosec = _STAMP.unpack_from(data, _HEADER_LEN)
-        frame_id, offset = _read_string(data, 8, f"{what}.header.frame_id")
+        t_s, frame_id, offset = _read_header(data, what)
         child_frame_id, offset = _read_string(data, offset, f"{what}.child_frame_id")
         offset += -offset % 8
         pose = _POSE.unpack_from(data, _HEADER_LEN + offset)
         twist = _TWIST.unpack_from(data, _HEADER_LEN + offset + _POSE.size + _COVARIANCE_LEN)
     except struct.error:
         raise DataError(f"{what}: {len(data)} bytes are too few for an Odometry") from None
-    return OdometryFields(sec + nanosec * 1e-9, frame_id, child_frame_id, pose[0:3], pose[3:7], twist[0:3], twist[3:6])
+    return OdometryFields(t_s, frame_id, child_frame_id, pose[0:3], pose[3:7], twist[0:3], twist[3:6])
 
 
 def decode_pose_stamped(data: bytes, what: str = "PoseStamped") -> PoseFields:
     """The fields of a serialized ``geometry_msgs/PoseStamped``; DataError names what is wrong."""
     data = bytes(data)
-    _check_encapsulation(data, what)
     try:
-        sec, nanosec = _STAMP.unpack_from(data, _HEADER_LEN)
-        frame_id, offset = _read_string(data, 8, f"{what}.header.frame_id")
+        t_s, frame_id, offset = _read_header(data, what)
         pose = _POSE.unpack_from(data, _HEADER_LEN + offset + (-offset % 8))
     except struct.error:
         raise DataError(f"{what}: {len(data)} bytes are too few for a PoseStamped") from None
-    return PoseFields(sec + nanosec * 1e-9, frame_id, pose[0:3], pose[3:7])
-
-
-def _check_encapsulation(data: bytes, what: str) -> None:
-    if data[:2] != ENCAPSULATION_LE[:2]:
-        raise DataError(f"{what}: encapsulation {data[:4].hex()!r}: expected {ENCAPSULATION_LE.hex()!r} (little-endian CDR)")
+    return PoseFields(t_s, frame_id, pose[0:3], pose[3:7])
 
 
 def stamp_of(data: bytes, what: str = "message") -> float:

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from lingp_mpc_ros.errors import DataError
-from lingp_mpc_ros.interfaces.cdr_state import decode_odometry
+from lingp_mpc_ros.interfaces.cdr_state import decode_odometry, encode_odometry, encode_pose_stamped
 from lingp_mpc_ros.interfaces.fields import (
     get, header, quaternion, quaternion_from_msg, seconds_to_ns, stamp_from_header, time_from_msg, vector3,
     vector3_from_msg,
@@ -94,6 +94,18 @@ def odometry_msg(t_s: float, drone: str, position_m: np.ndarray, quaternion_xyzw
     return {"header": header(t_s, WORLD_FRAME), "child_frame_id": str(drone),
             "pose": {"pose": {"position": vector3(position_m), "orientation": quaternion(quaternion_xyzw)}},
             "twist": {"twist": {"linear": vector3(v_body), "angular": vector3(angular_velocity_body_radps)}}}
+
+
+def odometry_bytes(t_s: float, drone: str, position_m: np.ndarray, quaternion_xyzw: np.ndarray,
+                   velocity_world_mps: np.ndarray, angular_velocity_body_radps: np.ndarray) -> bytes:
+    """:func:`odometry_msg`, serialized (:mod:`.cdr_state`; for a publisher of raw bytes)."""
+    v_body = rotate_by_quaternion(quaternion_xyzw, velocity_world_mps, inverse=True)
+    return encode_odometry(t_s, WORLD_FRAME, str(drone), position_m, quaternion_xyzw, v_body, angular_velocity_body_radps)
+
+
+def pose_bytes(t_s: float, position_m: np.ndarray, quaternion_xyzw: np.ndarray) -> bytes:
+    """:func:`pose_msg`, serialized (:mod:`.cdr_state`; for a publisher of raw bytes)."""
+    return encode_pose_stamped(t_s, WORLD_FRAME, position_m, quaternion_xyzw)
 
 
 def odometry_from_state(t_s: float, drone: str, x: np.ndarray) -> dict:

@@ -2,11 +2,12 @@
 
 ROS 2 composition for this package: the nodes are the same classes the single-node
 executables run, each with its own name, namespace and parameters, talking over the same
-topics; only the process is shared. On a 2-core machine a process that the lockstep wakes
-costs CPU for every wake-up (context switches, cold caches, DDS hand-over between
-processes): hosting the two controllers and the linearizer together, they are woken once
-per tick instead of three times, and the linearizer's LinGP reaches the controller inside
-the process (bench/bench_graph.py measures both layouts).
+topics; only the process is shared. On a 2-core machine every process the lockstep wakes
+costs CPU for each wake-up (context switches, cold caches, the DDS hand-over between
+processes). The lockstep is a chain (bridge -> linearizer -> controllers -> bridge) that
+cannot run in parallel anyway: in one process its messages are handed over inside the
+process, and the other core is left to the recorder, the estimator and the mission
+(params/layout.yaml; bench/bench_graph.py measures both layouts).
 
 Usage: node kinds separated by ``::``, each followed by its own ``--ros-args``::
 

@@ -99,31 +99,13 @@ class LeanExecutor(SingleThreadedExecutor):
     def _run_frequent(self, wait_s: float) -> bool:
         """Wait up to ``wait_s`` for subscriptions, timers and guard conditions; run what is ready."""
         nodes = self._nodes_in_order()
-        subscriptions = [s for node in nodes for s in node.subscriptions]
-        timers = [t for node in nodes for t in node.timers]
         node_guards = [g for node in nodes for g in node.guards]
-        guards = [*node_guards, self._guard, self._sigint_gc]
-        with ExitStack() as handles:
-            # Entering a handle keeps its entity alive until the wait set is done with it.
-            for entity in (*subscriptions, *timers, *guards):
-                handles.enter_context(entity.handle)
-            handles.enter_context(self._context.handle)
-            wait_set = _rclpy.WaitSet(len(subscriptions), len(guards), len(timers), 0, 0, 0, self._context.handle)
-            wait_set.clear_entities()
-            for sub in subscriptions:
-                wait_set.add_subscription(sub.handle)
-            for timer in timers:
-                wait_set.add_timer(timer.handle)
-            for guard in guards:
-                wait_set.add_guard_condition(guard.handle)
-            wait_set.wait(timeout_sec_to_nsec(wait_s))
-            if self._is_shutdown:
-                return False
-            if not self._context.ok():
-                raise ExternalShutdownException()
-            ready_subscriptions = set(wait_set.get_ready_entities("subscription"))
-            ready_timers = set(wait_set.get_ready_entities("timer"))
-            ready_guards = set(wait_set.get_ready_entities("guard_condition"))
+        ready = self._wait(wait_s, subscriptions=[s for node in nodes for s in node.subscriptions],
+                           timers=[t for node in nodes for t in node.timers],
+                           guards=[*node_guards, self._guard, self._sigint_gc])
+        if ready is None:
+            return False
+        ready_subscriptions, ready_timers, ready_guards = ready["subscription"], ready["timer"], ready["guard_condition"]
         ran = False
         for guard in node_guards:
             if guard.handle.pointer in ready_guards and guard.callback is not None:
@@ -159,27 +141,42 @@ class LeanExecutor(SingleThreadedExecutor):
     def _rare_ready(self) -> bool:
         """Whether a service, a client or a QoS event has something (a wait that does not block)."""
         nodes = self.get_nodes()
-        clients = [c for node in nodes for c in node.clients]
-        services = [s for node in nodes for s in node.services]
-        waitables = [w for node in nodes for w in node.waitables]
+        ready = self._wait(0.0, clients=[c for node in nodes for c in node.clients],
+                           services=[s for node in nodes for s in node.services],
+                           waitables=[w for node in nodes for w in node.waitables])
+        return ready is not None and any(ready.values())
+
+    def _wait(self, timeout_s: float, subscriptions=(), timers=(), guards=(), clients=(), services=(),
+              waitables=()) -> Optional[dict[str, set]]:
+        """One wait on these entities: kind -> the handle pointers that are ready ("waitable":
+        the ready waitables), or None if the executor was shut down meanwhile."""
         n_events = sum(w.get_num_entities().num_events for w in waitables)
         with ExitStack() as handles:
-            for entity in (*clients, *services):
+            # Entering a handle keeps its entity alive until the wait set is done with it.
+            for entity in (*subscriptions, *timers, *guards, *clients, *services):
                 handles.enter_context(entity.handle)
             for waitable in waitables:
                 handles.enter_context(waitable)
             handles.enter_context(self._context.handle)
-            wait_set = _rclpy.WaitSet(0, 0, 0, len(clients), len(services), n_events, self._context.handle)
+            wait_set = _rclpy.WaitSet(len(subscriptions), len(guards), len(timers), len(clients), len(services),
+                                      n_events, self._context.handle)
             wait_set.clear_entities()
-            for client in clients:
-                wait_set.add_client(client.handle)
-            for service in services:
-                wait_set.add_service(service.handle)
+            for kind, entities in (("subscription", subscriptions), ("timer", timers), ("guard_condition", guards),
+                                   ("client", clients), ("service", services)):
+                add = getattr(wait_set, f"add_{kind}")
+                for entity in entities:
+                    add(entity.handle)
             for waitable in waitables:
                 waitable.add_to_wait_set(wait_set)
-            wait_set.wait(0)
-            return bool(wait_set.get_ready_entities("client") or wait_set.get_ready_entities("service")
-                        or any(w.is_ready(wait_set) for w in waitables))
+            wait_set.wait(timeout_sec_to_nsec(timeout_s))
+            if self._is_shutdown:
+                return None
+            if not self._context.ok():
+                raise ExternalShutdownException()
+            ready = {kind: set(wait_set.get_ready_entities(kind))
+                     for kind in ("subscription", "timer", "guard_condition", "client", "service")}
+            ready["waitable"] = {w for w in waitables if w.is_ready(wait_set)}
+            return ready
 
     def _run_stock(self) -> bool:
         """Let the stock executor run whatever it finds ready now; services, clients and events

@@ -18,8 +18,8 @@ from rosgraph_msgs.msg import Clock
 
 from lingp_mpc_ros.errors import DataError
 from lingp_mpc_ros.interfaces import (
-    clock_msg, fill_ros_message, odometry_from_msg, odometry_from_raw, odometry_msg, pose_msg, state_from_odometry,
-    state_from_raw_odometry,
+    clock_msg, fill_ros_message, odometry_bytes, odometry_from_msg, odometry_from_raw, odometry_msg, pose_bytes, pose_msg,
+    state_from_odometry, state_from_raw_odometry,
 )
 from lingp_mpc_ros.interfaces.cdr_state import (
     decode_odometry, decode_pose_stamped, encode_clock, encode_odometry, encode_pose_stamped, stamp_of,
@@ -27,7 +27,7 @@ from lingp_mpc_ros.interfaces.cdr_state import (
 from lingp_mpc_ros.interfaces.state_msgs import rotate_by_quaternion
 
 RNG = np.random.default_rng(0)
-FRAME_LENGTHS = range(12)
+FRAME_LENGTHS = range(12)  # 5 is "world", the frame odometry_bytes / pose_bytes write
 
 
 def random_state():
@@ -44,7 +44,7 @@ def rclpy_odometry(t_s, frame, child, p, q, v_world, w) -> Odometry:
 @pytest.mark.parametrize("n", FRAME_LENGTHS)
 def test_odometry_encodes_what_rclpy_decodes_and_decodes_what_rclpy_encodes(n):
     t_s, p, q, v_world, w = random_state()
-    frame, child = "w" * n, "c" * (11 - n)
+    frame, child = ("world" if n == 5 else "w" * n), "c" * (11 - n)
     expected = rclpy_odometry(t_s, frame, child, p, q, v_world, w)
     v_body = rotate_by_quaternion(q, v_world, inverse=True)
     # Padding bytes are not compared: rclpy leaves whatever was in its buffer there.
@@ -56,6 +56,8 @@ def test_odometry_encodes_what_rclpy_decodes_and_decodes_what_rclpy_encodes(n):
     np.testing.assert_array_equal(fields.quaternion_xyzw, q)
     np.testing.assert_array_equal(fields.velocity_body_mps, v_body)
     np.testing.assert_array_equal(fields.angular_velocity_body_radps, w)
+    if frame == "world":
+        assert deserialize_message(odometry_bytes(t_s, child, p, q, v_world, w), Odometry) == expected
     # The package's two readers agree on the state, to the bit.
     raw = serialize_message(expected)
     for a, b in zip(odometry_from_raw(raw), odometry_from_msg(expected)):
@@ -72,6 +74,9 @@ def test_pose_stamped_and_clock_round_trip_through_rclpy(n):
     expected = fill_ros_message(PoseStamped(), pose_msg(t_s, p, q))
     expected.header.frame_id = "f" * n
     assert deserialize_message(encode_pose_stamped(t_s, "f" * n, p, q), PoseStamped) == expected
+    if n == 5:
+        fresh = fill_ros_message(PoseStamped(), pose_msg(t_s, p, q))
+        assert deserialize_message(pose_bytes(t_s, p, q), PoseStamped) == fresh
     fields = decode_pose_stamped(serialize_message(expected))
     assert fields.frame_id == "f" * n and fields.position_m == tuple(p) and fields.quaternion_xyzw == tuple(q)
     clock = fill_ros_message(Clock(), clock_msg(t_s))
