@@ -164,11 +164,15 @@ def group_into_processes(nodes: dict[str, tuple[str, list[str]]],
 
     The roles of a container of ``layout`` become one ``node_container`` process named after
     the container, in the place of its first role; every other role is a process of its own,
-    named after the role. Containers whose roles are not all in ``nodes`` are ignored.
+    named after the role.
     """
     from lingp_mpc_ros.nodes.container import NODE_KINDS
 
-    container_of = {role: name for name, roles in layout.items() if set(roles) <= set(nodes) for role in roles}
+    for name, roles in layout.items():
+        missing = [r for r in roles if r not in nodes]
+        if missing:
+            raise LingpError(f"container {name!r} hosts {missing}, which this graph does not start (it starts {list(nodes)})")
+    container_of = {role: name for name, roles in layout.items() for role in roles}
     processes: dict[str, tuple[str, list[str]]] = {}
     for role, (exe, args) in nodes.items():
         name = container_of.get(role)

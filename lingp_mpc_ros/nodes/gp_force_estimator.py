@@ -19,7 +19,6 @@ from __future__ import annotations
 import dataclasses
 import threading
 from pathlib import Path
-from typing import Optional
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped

@@ -46,6 +46,8 @@ def test_layout_groups_the_lockstep_roles_into_containers(tmp_path, monkeypatch)
     assert parse_node_specs(processes["lockstep"][1]) == [("sim_bridge", ["--sim_bridge"]), ("mpc_controller", ["--lower_controller"])]
     assert process_of("lower_controller", layout) == "lockstep" and process_of("mission", layout) == "mission"
     assert group_into_processes(nodes, {}) == nodes  # no containers: one process per node
+    with pytest.raises(LingpError, match=r"container 'lockstep' hosts \['upper_controller'\], which this graph does not start"):
+        group_into_processes(nodes, {"lockstep": ("sim_bridge", "upper_controller")})
     # The shipped layout names only known roles, each once.
     shipped = process_layout()
     assert all(set(roles) <= set(LOCKSTEP_ROLES) for roles in shipped.values())
