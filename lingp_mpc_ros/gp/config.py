@@ -36,6 +36,12 @@ class GPConfig:
     max_opt_points
         The hyper-parameters are optimised on a seeded random subset of at most this many
         points (0 = all); the model weights always use all points.
+    exact_likelihood_max_points
+        A sparse GP whose optimisation set has at most this many points gets its
+        hyper-parameters from the exact marginal likelihood (0 = always DTC's). DTC's
+        approximate likelihood overfits small, path-like data sets (one BO pass-through:
+        hyper-parameters at their bounds and predictions of several N where the data span
+        0.07 N); the exact one is stable there and cheap at this size. The predictor stays DTC.
     min_points
         Fewer training points than this is an error.
     log_lengthscale_bounds, log_variance_bounds, log_alpha_bounds, log_noise_bounds
@@ -53,6 +59,7 @@ class GPConfig:
     max_iter: int = 200
     jitter: float = 1e-8
     max_opt_points: int = 2000
+    exact_likelihood_max_points: int = 1000
     min_points: int = 5
     log_lengthscale_bounds: tuple = (-5.0, 2.0)
     log_variance_bounds: tuple = (-16.0, 0.0)
@@ -69,6 +76,9 @@ class GPConfig:
             raise ParameterError(f"gp.num_inducing: got {self.num_inducing}, expected >= 1")
         if int(self.max_opt_points) < 0:
             raise ParameterError(f"gp.max_opt_points: got {self.max_opt_points}, expected >= 0")
+        if int(self.exact_likelihood_max_points) < 0:
+            raise ParameterError(f"gp.exact_likelihood_max_points: got {self.exact_likelihood_max_points}, "
+                                 "expected >= 0 (0 = the sparse GP always uses the DTC likelihood)")
         if int(self.restarts) < 0 or int(self.max_iter) < 1:
             raise ParameterError(f"gp.restarts/max_iter: got {self.restarts}/{self.max_iter}, expected >= 0 / >= 1")
         if self.output_component not in (0, 1, 2):

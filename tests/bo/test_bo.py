@@ -155,14 +155,16 @@ def test_observe_without_proposal_and_bad_outcome_are_errors():
 
 
 def test_bo_reduces_the_evaluation_cost_faster_than_random_on_average():
-    """12 episodes, 4 seeds, on the synthetic field. Measured (10 seeds, /tmp script in the report):
-    final RMS error 2.6e-3 +- 1.4e-3 N (BO) vs 5.2e-3 +- 1.6e-3 N (random), BO better in 8/10
-    seeds; so only the seed average is asserted, not every seed."""
+    """12 episodes, 10 seeds, on the synthetic field. Measured (the force GP's hyper-parameters from
+    the exact likelihood, gp.yaml exact_likelihood_max_points): final RMS error 3.2e-3 +- 1.2e-3 N
+    (BO) vs 5.7e-3 +- 1.6e-3 N (random), BO better in 9/10 seeds; area under the curve 7.1e-3 vs
+    8.0e-3 N (on the first 4 seeds alone it is 7.9e-3 vs 7.5e-3: too few seeds for the area). So
+    only the seed averages are asserted, not every seed."""
     base = dataclasses.replace(BoParams(), n_episodes=12)
     curves = {}
     for strategy in ("ucb", "random"):
         runs = []
-        for seed in range(4):
+        for seed in range(10):
             params = dataclasses.replace(base, strategy=strategy, seed=seed)
             runs.append(run_episodes(BoSupervisor(params), make_episode(100 + seed), evaluate=evaluate).eval_costs)
         curves[strategy] = np.array(runs)

@@ -207,3 +207,34 @@ def test_real_holdout_binned_medians_within_2g():
     assert -10.5 < data["below_5cm"].median_g < -7.0  # README: about -7.6 to -10 g
     for region in ("below_5cm", "lateral_5_10cm", "elsewhere"):
         assert abs(pred[region].median_g - data[region].median_g) < 2.0, (region, pred[region], data[region])
+
+
+def _bo_episode_samples() -> tuple[np.ndarray, np.ndarray]:
+    data = np.loadtxt(Path(__file__).parent / "data" / "bo_graph_episode0.csv", delimiter=",", comments="#", skiprows=4)
+    return data[:, 0:3], data[:, 3]
+
+
+def test_sparse_fit_of_one_bo_episode_stays_within_the_data():
+    # One pass-through of the BO (the samples lie along a path): the DTC likelihood fitted
+    # hyper-parameters at their bounds on some 90 % subsets of these samples (as the graph loses a
+    # few), and the model predicted up to 931 N where the data span 0.064 N; the controller then
+    # flew the drone away. Independent truth: the data's own range; tolerance 1.5x on the region
+    # (+-0.1 m), and gradients below 5 N/m (the fits that behave: ~0.6 N/m).
+    import warnings
+
+    from lingp_mpc_ros.bo import load_bo_params
+
+    x, y = _bo_episode_samples()
+    bo = load_bo_params()
+    grid = np.stack(np.meshgrid(*[np.linspace(lo - 0.1, hi + 0.1, 7) for lo, hi in zip(bo.region.min_m, bo.region.max_m)]),
+                    -1).reshape(-1, 3)
+    rng = np.random.default_rng(0)
+    for trial in range(8):
+        keep = rng.random(y.size) > 0.1
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # L-BFGS-B "ABNORMAL" ends are not the point here
+            model = fit_gp(x[keep], y[keep], bo.force_gp).model
+        mean, _ = model.predict(grid)
+        assert np.abs(mean).max() <= 1.5 * np.abs(y).max(), (trial, np.abs(mean).max())
+        gradient = np.array([model.mean_gradient(p) for p in grid[::5]])
+        assert np.abs(gradient).max() < 5.0, (trial, np.abs(gradient).max())
