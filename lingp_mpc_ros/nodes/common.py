@@ -28,8 +28,10 @@ INFRASTRUCTURE_TOPICS = frozenset({"/rosout", "/parameter_events"})
 #: QoS of the simulation stream (everything the bridge publishes, the commands answering it, the
 #: LinGPs): reliable and latched, so a late subscriber still receives the tick the bridge is
 #: waiting on. The depth is the writer's history: a reliable reader (e.g. the recorder while it
-#: compresses a chunk) that falls further behind than this loses samples, so it covers ~1 s.
-LOCKSTEP_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: compresses a chunk) that falls further behind than this loses samples. 1000 samples are 10 s
+#: of sim time, ~3 s of wall time at the lockstep's ~3x (100 were 0.3 s: a loaded CI machine's
+#: recorder lost 0.29 s of every topic).
+LOCKSTEP_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 #: QoS of state that is published once and must reach late joiners (/gp/model, /cfN/reference).
 LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
