@@ -164,17 +164,17 @@ class MpcControllerNode(Node):
             self._unanswered = data
             return
         try:
-            t_s = stamp_of(data, f"/{self.drone}/odom")
+            t_s, x = state_from_raw_odometry(data)
         except LingpError as exc:
-            self.get_logger().error(f"{self.drone}: unreadable odometry ({exc}): not answered", throttle_duration_sec=1.0)
-            return  # no stamp, no tick to answer: the bridge's lockstep timeout steps on
-        if self._waiting is not None:
-            self._end_wait("the next odometry came first")  # every tick gets its answer, in order
-        try:
-            _, x = state_from_raw_odometry(data)
-        except LingpError as exc:
+            try:
+                t_s = stamp_of(data, f"/{self.drone}/odom")
+            except LingpError:
+                self.get_logger().error(f"{self.drone}: unreadable odometry ({exc}): not answered", throttle_duration_sec=1.0)
+                return  # no stamp, no tick to answer: the bridge's lockstep timeout steps on
             x = np.full(12, np.nan)
             self.get_logger().error(f"{self.drone}: bad odometry at t={t_s:.3f} s ({exc}): holding", throttle_duration_sec=1.0)
+        if self._waiting is not None:
+            self._end_wait("the next odometry came first")  # every tick gets its answer, in order
         usable = bool(np.all(np.isfinite(x)))
         waits = [w for what, w in self._missing_inputs(t_s)] if usable else []  # a bad state holds at once
         if waits:
