@@ -13,7 +13,7 @@ from typing import Callable, Sequence
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import Executor, ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
@@ -35,6 +35,10 @@ LOCKSTEP_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, du
 
 #: QoS of state that is published once and must reach late joiners (/gp/model, /cfN/reference).
 LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+#: Longest wait of a spin loop (s of wall time): how soon it sees a stop request.
+STOP_POLL_PERIOD_S = 0.1
 
 
 def import_message_type(type_name: str) -> type:
@@ -138,14 +142,58 @@ def pin_process(*nodes: Node) -> None:
         os.sched_setaffinity(0, next(iter(wanted.values())))
 
 
-def spin_in_background(executor: LeanExecutor, settings: BackgroundSettings, until: Callable[[], bool] = lambda: False) -> None:
-    """Run ``executor``'s callbacks as ``settings`` say until the context shuts down or ``until()``."""
+class StopOnSignals:
+    """SIGINT and SIGTERM as a request to stop that the spin loop polls; a context manager.
+
+    rclpy's own handlers shut the context down from another thread while Python raises
+    ``KeyboardInterrupt`` wherever the main thread happens to be. A callback that publishes
+    meanwhile fails with ``RCLError: ... publisher's context is invalid``; one inside rclpy's
+    C++ fails with ``RuntimeError: Unable to convert call argument '0' to Python object`` (the
+    bridge, stopped mid-stream by the BO-graph test in CI). Either way the node exits with a
+    traceback and code 1 instead of closing; a node flooded with messages did so on 13 of 40
+    SIGINTs here. With these handlers the running callback finishes, the loop ends and every
+    ``close()`` runs. A second signal raises ``KeyboardInterrupt``, for a node stuck in a
+    callback. Use with ``rclpy.init(..., signal_handler_options=SignalHandlerOptions.NO)``.
+    """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+    def __init__(self) -> None:
+        self.received: list[int] = []
+        self._previous: dict[int, object] = {}
+
+    def __call__(self) -> bool:
+        """Whether a stop was requested."""
+        return bool(self.received)
+
+    def _on_signal(self, signum: int, _frame) -> None:
+        if self.received:
+            raise KeyboardInterrupt
+        self.received.append(signum)
+
+    def __enter__(self) -> "StopOnSignals":
+        for sig in self.SIGNALS:
+            self._previous[sig] = signal.signal(sig, self._on_signal)
+        return self
+
+    def __exit__(self, *_exc) -> None:
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+
+
+def spin_until(executor: Executor, until: Callable[[], bool], settings: BackgroundSettings = BackgroundSettings(0.0, 0)) -> None:
+    """Run ``executor``'s callbacks until ``until()`` or the context shuts down.
+
+    ``settings`` of a node off the critical path (:class:`BackgroundSettings`) batch its
+    wake-ups and nice the process; by default every message is handled as it arrives. Waits
+    last at most ``STOP_POLL_PERIOD_S``, so ``until()`` is seen that soon.
+    """
     if settings.niceness:
         os.nice(settings.niceness)
     context = executor.context
     while context.ok() and not until():
         if settings.batch_period_s <= 0.0:
-            executor.spin_once(timeout_sec=0.1)
+            executor.spin_once(timeout_sec=STOP_POLL_PERIOD_S)
             continue
         time.sleep(settings.batch_period_s)
         run_ready_callbacks(executor)
@@ -176,41 +224,32 @@ def run_nodes(make_nodes: Sequence[Callable[[], Node]], args: Sequence[str] | No
     e.g., the recorder always writes its MCAP summary. The nodes are spun by one
     :class:`~lingp_mpc_ros.nodes.lean_executor.LeanExecutor`; ``threads > 1`` spins rclpy's
     multi-threaded executor instead (for services that wait on background work); a node with
-    ``background`` settings (:func:`declare_background`, alone in its process) is run by
-    :func:`spin_in_background`. Every node gets the ``cpus`` parameter (:func:`pin_process`).
+    ``background`` settings (:func:`declare_background`, alone in its process) is spun with
+    them. Every node gets the ``cpus`` parameter (:func:`pin_process`). Signals stop the spin
+    between two callbacks (:class:`StopOnSignals`).
 
-    ``drain_on_stop_s`` > 0 (the recorder): SIGINT/SIGTERM first let the node handle what has
-    already been delivered to it, for up to that long, and only then shut down, so a
-    recorder that runs behind the stream still stores everything it was sent.
+    ``drain_on_stop_s`` > 0 (the recorder): after the signal the nodes first handle what has
+    already been delivered to them, for up to that long, so a recorder that runs behind the
+    stream still stores everything it was sent.
     """
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    stop_requested = []
-    if drain_on_stop_s > 0.0:
-        # rclpy's own handlers would shut the context down at once, with messages still queued.
-        rclpy.init(args=list(sys.argv if args is None else args), signal_handler_options=SignalHandlerOptions.NO)
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, lambda *_: stop_requested.append(True))
-    else:
-        rclpy.init(args=list(sys.argv if args is None else args))
+    rclpy.init(args=list(sys.argv if args is None else args), signal_handler_options=SignalHandlerOptions.NO)
     nodes: list[Node] = []
     code = 0
     try:
-        for make_node in make_nodes:
-            nodes.append(make_node())
-        pin_process(*nodes)
-        executor = MultiThreadedExecutor(num_threads=threads) if threads > 1 else LeanExecutor()
-        for node in nodes:
-            executor.add_node(node)
-        background = [n.background for n in nodes if getattr(n, "background", None) is not None]
-        if background and len(nodes) > 1:
-            raise LingpError("a node with background settings (callback_batch_period_s, niceness) must run alone in its process")
-        if drain_on_stop_s > 0.0:
-            spin_in_background(executor, (background or [BackgroundSettings(0.02, 0)])[0], until=lambda: bool(stop_requested))
-            run_ready_callbacks(executor, time.monotonic() + drain_on_stop_s)
-        elif background:
-            spin_in_background(executor, background[0])
-        else:
-            executor.spin()
+        with StopOnSignals() as stop:
+            for make_node in make_nodes:
+                nodes.append(make_node())
+            pin_process(*nodes)
+            executor = MultiThreadedExecutor(num_threads=threads) if threads > 1 else LeanExecutor()
+            for node in nodes:
+                executor.add_node(node)
+            background = [n.background for n in nodes if getattr(n, "background", None) is not None]
+            if background and len(nodes) > 1:
+                raise LingpError("a node with background settings (callback_batch_period_s, niceness) must run alone in its process")
+            spin_until(executor, stop, *background)
+            if drain_on_stop_s > 0.0:
+                run_ready_callbacks(executor, time.monotonic() + drain_on_stop_s)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except LingpError as exc:

@@ -39,7 +39,7 @@ from lingp_mpc_ros.experiments.plans import collect_plan, swap_plan
 from lingp_mpc_ros.interfaces import fill_ros_message, trajectory_reference_msg
 from lingp_mpc_ros.interfaces.cdr_state import decode_odometry
 from lingp_mpc_ros.nodes.common import (
-    INFRASTRUCTURE_TOPICS, LATCHED_QOS, declare_background, pin_process, spin_in_background,
+    INFRASTRUCTURE_TOPICS, LATCHED_QOS, StopOnSignals, declare_background, pin_process, spin_until,
 )
 from lingp_mpc_ros.planning import load_planner_params
 
@@ -186,18 +186,20 @@ class MissionNode(Node):
 def main(args: list[str] | None = None) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException
+    from rclpy.signals import SignalHandlerOptions
 
     from lingp_mpc_ros.nodes.lean_executor import LeanExecutor
 
-    rclpy.init(args=list(sys.argv if args is None else args))
+    rclpy.init(args=list(sys.argv if args is None else args), signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
-        node = MissionNode()
-        pin_process(node)
-        executor = LeanExecutor()
-        executor.add_node(node)
-        spin_in_background(executor, node.background, until=lambda: node.done)
-        return node.exit_code
+        with StopOnSignals() as stop:
+            node = MissionNode()
+            pin_process(node)
+            executor = LeanExecutor()
+            executor.add_node(node)
+            spin_until(executor, lambda: node.done or stop(), node.background)
+            return node.exit_code if node.done else 130
     except (KeyboardInterrupt, ExternalShutdownException):
         return 130
     except LingpError as exc:

@@ -26,17 +26,18 @@ import queue
 import sys
 import threading
 import time
-from typing import Iterator, Sequence
+from typing import Callable, Iterator, Sequence
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rosgraph_msgs.msg import Clock
 
 from lingp_mpc_ros.bag import BagMessage, bag_info, read_messages
 from lingp_mpc_ros.errors import LingpError, ParameterError
-from lingp_mpc_ros.nodes.common import INFRASTRUCTURE_TOPICS, import_message_type
+from lingp_mpc_ros.nodes.common import INFRASTRUCTURE_TOPICS, StopOnSignals, import_message_type
 
 # Sleep until this close to a message's time, then busy-wait: on these VMs time.sleep
 # overshoots by 0.2 ms typically and by up to ~8 ms at times (measured), while a busy-wait
@@ -100,22 +101,22 @@ class Replayer(Node):
         self._clock_pub = None if self._clock_from_bag else self.create_publisher(Clock, "/clock", 10)
         self.published = 0
 
-    def _wait_for_subscribers(self) -> None:
+    def _wait_for_subscribers(self, until: Callable[[], bool]) -> None:
         deadline = time.monotonic() + self.wait_for_subscribers_s
-        while time.monotonic() < deadline and rclpy.ok():
+        while time.monotonic() < deadline and rclpy.ok() and not until():
             if all(pub.get_subscription_count() > 0 for pub in self._topic_publishers.values()):
                 return
             time.sleep(0.01)
 
-    def play(self) -> None:
-        """Publish the bag once (or forever with ``loop``) at ``rate`` times real time."""
-        self._wait_for_subscribers()
+    def play(self, until: Callable[[], bool] = lambda: False) -> None:
+        """Publish the bag once (or forever with ``loop``) at ``rate`` times real time, or until ``until()``."""
+        self._wait_for_subscribers(until)
         # The reader thread must not hold the GIL for the default 5 ms at a time.
         sys.setswitchinterval(0.0005)
-        while rclpy.ok():
+        while rclpy.ok() and not until():
             wall_start = bag_start_ns = None
             for message in _read_ahead(read_messages(self.bag_path, topics=self.topics)):
-                if not rclpy.ok():
+                if not rclpy.ok() or until():
                     return
                 if bag_start_ns is None:
                     wall_start, bag_start_ns = time.monotonic(), message.log_time_ns
@@ -132,12 +133,13 @@ class Replayer(Node):
 
 def replay(bag: str, rate: float = 1.0, topics: Sequence[str] | None = None, loop: bool = False, args: Sequence[str] | None = None) -> int:
     """Replay ``bag`` in this process (used by ``lingp replay`` and the ``replayer`` executable)."""
-    rclpy.init(args=list(args) if args is not None else None)
+    rclpy.init(args=list(args) if args is not None else None, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     try:
-        node = Replayer(bag=bag, rate=rate, topics=topics, loop=loop)
-        node.play()
-        node.get_logger().info(f"replayed {node.published} messages from {node.bag_path}")
+        with StopOnSignals() as stop:
+            node = Replayer(bag=bag, rate=rate, topics=topics, loop=loop)
+            node.play(until=stop)
+            node.get_logger().info(f"replayed {node.published} messages from {node.bag_path}")
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
