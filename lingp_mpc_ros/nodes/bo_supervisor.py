@@ -12,6 +12,10 @@ episode, in a worker thread (callbacks never wait on an episode):
 4. publish ``/bo/result`` (EpisodeResult, with the supervisor's episode index and x*) and the
    refitted force GP on ``model_topic`` (latched, versioned from 1) for the linearizer.
 
+An episode the runner fails (``success`` false: nothing to learn from) or does not answer
+stops the BO: its result is published as the runner gave it, the error is logged and
+written to the summary's ``error`` ("" when every episode was flown).
+
 Parameters (defaults: params/bo.yaml ``/bo_supervisor``; ROS parameters override):
 ``strategy`` ("" = from the file), ``n_episodes`` / ``seed`` (-1 = from the file),
 ``episode_service``, ``samples_topic``, ``lower_drone``, ``model_topic`` ("" = do not
@@ -120,20 +124,25 @@ class BoSupervisorNode(Node):
         while not self._stop.is_set() and not self._client.wait_for_service(timeout_sec=0.5):
             pass
         total = self.supervisor.params.n_episodes
-        while not self._stop.is_set() and self.supervisor.episode < total:
-            if not self._episode():
-                return
+        error = ""
+        while not self._stop.is_set() and self.supervisor.episode < total and not error:
+            error = self._episode()
         if self._stop.is_set():
             return
         result = self.supervisor.result()
-        log.info(f"BO done: {len(result.records)} episodes ({result.strategy}), "
-                 f"J = {np.array2string(result.tracking_costs, precision=4)}")
+        if error:
+            log.error(f"BO stopped after {len(result.records)} of {total} episodes: {error}")
+        else:
+            log.info(f"BO done: {len(result.records)} episodes ({result.strategy}), "
+                     f"J = {np.array2string(result.tracking_costs, precision=4)}")
         if self.summary_path:
-            summary = {"strategy": result.strategy, "success": result.success, "x_star_m": result.x_stars_m.tolist(),
-                       "tracking_cost": result.tracking_costs.tolist(), "n_force_samples": result.n_force_samples.tolist()}
+            summary = {"strategy": result.strategy, "success": result.success, "error": error,
+                       "x_star_m": result.x_stars_m.tolist(), "tracking_cost": result.tracking_costs.tolist(),
+                       "n_force_samples": result.n_force_samples.tolist()}
             Path(self.summary_path).write_text(json.dumps(summary), encoding="utf-8")
 
-    def _episode(self) -> bool:
+    def _episode(self) -> str:
+        """Fly one episode and learn from it; "" on success, else why the BO must stop."""
         prop = self.supervisor.propose()
         index = prop.episode - 1
         request = EpisodeRequest()
@@ -148,19 +157,20 @@ class BoSupervisorNode(Node):
         future = self._client.call_async(RunEpisode.Request(episode=request))
         future.add_done_callback(lambda _f: done.set())
         if not self._wait(done.is_set, self.service_timeout_s) or future.result() is None:
-            self.get_logger().error(f"episode {index}: no answer from {self.service_name} within "
-                                    f"{self.service_timeout_s} s; stopping")
-            return False
+            return f"episode {index}: no answer from {self.service_name} within {self.service_timeout_s} s"
         answer: EpisodeResult = future.result().result
+        answer.episode = index
+        answer.target_relative_position_m = request.target_relative_position_m
+        if not answer.success:
+            # A failed episode has no cost J to learn from; going on would mean inventing one.
+            self._result_pub.publish(answer)
+            return f"episode {index}: {self.service_name} failed it: {answer.message}"
         # The runner publishes the samples before it answers; DDS may still be delivering them.
         self._wait(lambda: self._sample_count() - start >= answer.n_force_samples, self.samples_wait_s)
         with self._lock:
             new = self._samples[start:]
         d, f_z = samples_to_arrays(new, self.lower_drone)
-        record = self.supervisor.observe(EpisodeOutcome(d, f_z, float(answer.tracking_cost), None,
-                                                        {"runner_success": bool(answer.success)}))
-        answer.episode = index
-        answer.target_relative_position_m = request.target_relative_position_m
+        record = self.supervisor.observe(EpisodeOutcome(d, f_z, float(answer.tracking_cost)))
         answer.n_force_samples = int(f_z.size)
         self._result_pub.publish(answer)
         model = self.supervisor.force_model
@@ -169,7 +179,7 @@ class BoSupervisorNode(Node):
             self._model_pub.publish(fill_ros_message(GPModelMsg(), gp_model_msg(model, 0.0, n_samples=record.n_force_samples)))
         self.get_logger().info(f"episode {index}: x* = {np.round(prop.x_star_m, 3).tolist()} ({prop.source}), "
                                f"J = {answer.tracking_cost:.3g}, {f_z.size} samples, force set {record.n_force_samples}")
-        return True
+        return ""
 
     def close(self) -> None:
         self._stop.set()

@@ -4,6 +4,7 @@ published, and the same x* sequence as the in-process core fed the same episodes
 from __future__ import annotations
 
 import dataclasses
+import json
 
 import numpy as np
 from lingp_mpc_msgs.msg import EpisodeRequest, EpisodeResult, ForceSample
@@ -77,3 +78,48 @@ def test_node_drives_episodes_and_matches_the_core(ros_graph):
         d, f_z, cost = synthetic_episode(prop.x_star_m)
         core.observe(EpisodeOutcome(d, f_z, cost))
     assert np.allclose(np.array(served), np.array(expected), atol=1e-12)
+
+
+def test_a_failed_episode_stops_the_bo_with_the_runners_reason(ros_graph, tmp_path):
+    # The runner's answer to a failed episode carries J = NaN; the supervisor's thread used to die
+    # on it with a traceback (seen in a BO-graph run), leaving no summary and no result.
+    probe = ros_graph.probe
+    node = probe.node
+    sample_pub = node.create_publisher(ForceSample, "/bo/force_samples", RELIABLE_HISTORY_QOS)
+    calls: list[int] = []
+
+    def run_episode(request: RunEpisode.Request, response: RunEpisode.Response) -> RunEpisode.Response:
+        calls.append(request.episode.episode)
+        if len(calls) == 2:
+            response.result.success = False
+            response.result.message = "episode failed: force estimator: no samples yet"
+            response.result.tracking_cost = float("nan")
+            return response
+        target = request.episode.target_relative_position_m
+        d, f_z, cost = synthetic_episode(np.array([target.x, target.y, target.z]))
+        for row, f in zip(d, f_z):
+            msg = ForceSample(drone="cf1", neighbours=["cf2"], relative_positions_m=[float(v) for v in row])
+            msg.force_n.z = float(f)
+            sample_pub.publish(msg)
+        response.result.success = True
+        response.result.tracking_cost = cost
+        response.result.n_force_samples = len(f_z)
+        return response
+
+    node.create_service(RunEpisode, "/bo/run_episode", run_episode)
+    results: list = []
+    node.create_subscription(EpisodeResult, "/bo/result", results.append, RELIABLE_HISTORY_QOS)
+    summary = tmp_path / "bo.json"
+    supervisor = ros_graph.start("bo_supervisor", "--ros-args", "-p", f"n_episodes:={N_EPISODES}",
+                                 "-p", f"summary_path:={summary}")
+    probe.spin_until(lambda: len(results) >= 2 and summary.exists(), timeout_s=90, what="two results and the summary")
+    probe.spin_for(0.5)
+    assert calls == [0, 1]
+    assert [(r.episode, r.success) for r in results] == [(0, True), (1, False)]
+    assert results[1].message == "episode failed: force estimator: no samples yet"
+    written = json.loads(summary.read_text())
+    assert "episode 1" in written["error"] and "no samples yet" in written["error"], written
+    assert len(written["tracking_cost"]) == 1
+    assert supervisor.running
+    assert supervisor.stop() == 0, supervisor.output()
+    assert "Traceback" not in supervisor.output(), supervisor.output()
