@@ -1,17 +1,19 @@
 """The ``episode_runner`` node: serves ``/bo/run_episode`` by flying a BO episode through the graph.
 
-Per request (RunEpisode: EpisodeRequest -> EpisodeResult), inside the service callback of a
-reentrant group (the multi-threaded executor keeps the data callbacks running while it waits):
+Per request (RunEpisode: EpisodeRequest -> EpisodeResult), in a coroutine service callback
+that the node's single-threaded executor resumes between the data callbacks while it waits
+(:func:`poll_until`), so the runner keeps up with the stream as the other nodes do:
 
 1. check x* (finite, inside the BO's interaction region, params/bo.yaml ``region``);
    otherwise answer ``success = false`` with a message, without flying;
-2. plan the pass-through episode through x* (:func:`~lingp_mpc_ros.experiments.episodes.pass_through_plan`,
-   params/planner.yaml ``pass_through`` or ``planner_config``, table.yaml ``episode``) and
-   place it in sim time ``lead_s`` ahead, behind a ``transition_s`` move from where the drones
-   are (:func:`~lingp_mpc_ros.experiments.mission.schedule`);
-3. set the lower drone's ``mpc_controller`` parameter ``controller``: ``linmpc_lingp`` once a
+2. set the lower drone's ``mpc_controller`` parameter ``controller``: ``linmpc_lingp`` once a
    ``/gp/model`` was received (then wait, bounded, for a valid ``/cfN/lingp`` of that model
    version), ``linmpc`` before;
+3. plan the pass-through episode through x* (:func:`~lingp_mpc_ros.experiments.episodes.pass_through_plan`,
+   params/planner.yaml ``pass_through`` or ``planner_config``, table.yaml ``episode``) and
+   place it ``lead_s`` ahead of the sim time (``/clock``), behind a ``transition_s`` move from
+   where the drones are (:func:`~lingp_mpc_ros.experiments.mission.schedule`), once the
+   odometry read has caught up with ``/clock``;
 4. publish both drones' ``/cfN/reference`` and wait until sim time (the lower drone's odometry
    stamps) passes the episode's end;
 5. the episode's ``/cfN/odom``, ``/cfN/cmd_motors`` and ``/cfN/pose`` -> a fresh
@@ -33,11 +35,8 @@ Parameters: params/nodes.yaml ``/episode_runner``.
 
 from __future__ import annotations
 
-import dataclasses
 import math
-import threading
-import time
-from typing import Callable, Optional
+from typing import Optional
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
@@ -46,11 +45,12 @@ from lingp_mpc_msgs.msg import EpisodeResult, ForceSample, LinearizedGP, MotorCo
 from lingp_mpc_msgs.msg import GPModel as GPModelMsg
 from lingp_mpc_msgs.srv import RunEpisode
 from nav_msgs.msg import Odometry
-from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import QoSProfile
+from rosgraph_msgs.msg import Clock
 
 from lingp_mpc_ros.bo import load_bo_params
 from lingp_mpc_ros.bo.candidates import inside_region
@@ -66,12 +66,13 @@ from lingp_mpc_ros.experiments.mission import Phase, ScheduledPhase, schedule
 from lingp_mpc_ros.experiments.table_params import load_table_params
 from lingp_mpc_ros.flightdata.config import load_flightdata_params
 from lingp_mpc_ros.interfaces import (
-    FAILSAFE_HOLD, fill_ros_message, motor_command_from_msg, odometry_from_msg, pose_from_msg,
-    trajectory_reference_msg,
+    FAILSAFE_HOLD, fill_ros_message, motor_command_from_msg, odometry_from_raw, trajectory_reference_msg,
 )
+from lingp_mpc_ros.interfaces.cdr_state import decode_pose_stamped, stamp_of
 from lingp_mpc_ros.interfaces.fields import header
 from lingp_mpc_ros.nodes.bo_supervisor import RELIABLE_HISTORY_QOS
 from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, run_node
+from lingp_mpc_ros.nodes.lean_executor import poll_until
 from lingp_mpc_ros.planning import load_planner_params
 
 #: Commands and poses this much sim time (s) before the episode's start and after its end are
@@ -129,96 +130,86 @@ class EpisodeRunnerNode(Node):
         self.lower, self.upper = self.fly.lower_drone, self.fly.upper_drone
         self.drones = (self.lower, self.upper)
 
-        self._lock = threading.Lock()  # guards everything below that callbacks write
+        # One thread runs every callback and the episode's coroutine between them: no locks.
         self._positions: dict[str, np.ndarray] = {}
-        self._t_s = -1.0                # sim time: the lower drone's latest odometry stamp
+        self._t_s = -1.0                # sim time: the lower drone's latest odometry stamp read
+        self._clock_s = -1.0            # sim time: the latest /clock (ahead of _t_s while odometry is queued)
         self._model_version = 0         # latest /gp/model version (0 = none yet)
         self._lingp_version = 0         # model version of the latest VALID /cfN/lingp of the lower drone
         self._recording: Optional[_Recording] = None
-        self._busy = threading.Lock()   # one episode at a time
+        self._busy = False              # one episode at a time
 
-        data = MutuallyExclusiveCallbackGroup()
-        episodes = ReentrantCallbackGroup()
-        stream = QoSProfile(depth=100)
+        # The state stream arrives serialized (cdr_state): ~2 us to read instead of ~25 us.
+        self.create_subscription(Clock, "/clock", self._on_clock, QoSProfile(depth=1), raw=True)
         for d in self.drones:
-            self.create_subscription(Odometry, f"/{d}/odom", lambda m, d=d: self._on_odom(d, m), LOCKSTEP_QOS,
-                                     callback_group=data)
+            self.create_subscription(Odometry, f"/{d}/odom", lambda m, d=d: self._on_odom(d, m), LOCKSTEP_QOS, raw=True)
             self.create_subscription(MotorCommand, f"/{d}/cmd_motors", lambda m, d=d: self._on_command(d, m),
-                                     LOCKSTEP_QOS, callback_group=data)
-            self.create_subscription(PoseStamped, f"/{d}/pose", lambda m, d=d: self._on_pose(d, m), stream,
-                                     callback_group=data)
-        self.create_subscription(ControllerStatusMsg, f"/{self.lower}/status", self._on_status, stream,
-                                 callback_group=data)
-        self.create_subscription(GPModelMsg, model_topic, self._on_model, LATCHED_QOS, callback_group=data)
-        self.create_subscription(LinearizedGP, f"/{self.lower}/lingp", self._on_lingp, LOCKSTEP_QOS, callback_group=data)
+                                     LOCKSTEP_QOS)
+            self.create_subscription(PoseStamped, f"/{d}/pose", lambda m, d=d: self._on_pose(d, m), LOCKSTEP_QOS, raw=True)
+        self.create_subscription(ControllerStatusMsg, f"/{self.lower}/status", self._on_status, LOCKSTEP_QOS)
+        self.create_subscription(GPModelMsg, model_topic, self._on_model, LATCHED_QOS)
+        self.create_subscription(LinearizedGP, f"/{self.lower}/lingp", self._on_lingp, LOCKSTEP_QOS)
         self._ref_pubs = {d: self.create_publisher(TrajectoryReference, f"/{d}/reference", LATCHED_QOS)
                           for d in self.drones}
         self._sample_pub = self.create_publisher(ForceSample, samples_topic, RELIABLE_HISTORY_QOS)
+        # Reentrant: the waiting episode holds its group until it returns (rclpy's rule for coroutines).
+        episodes = ReentrantCallbackGroup()
         self._controller_params = AsyncParameterClient(self, f"/{self.lower}/mpc_controller", callback_group=episodes)
         self.create_service(RunEpisode, service, self._on_run_episode, callback_group=episodes)
         self.get_logger().info(f"serving {service}: pass-through episodes of {self.lower} (lower) and {self.upper}")
 
     # ----------------------------------------------------------------- data
-    def _on_odom(self, drone: str, msg: Odometry) -> None:
+    def _on_clock(self, data: bytes) -> None:
         try:
-            t_s, p, q, v_world, _ = odometry_from_msg(msg)
+            self._clock_s = max(self._clock_s, stamp_of(data, "/clock"))
+        except LingpError:
+            return
+
+    def _on_odom(self, drone: str, data: bytes) -> None:
+        try:
+            t_s, p, q, v_world, _ = odometry_from_raw(data)
         except LingpError:
             return  # malformed: dropped (the controllers flag it, the core drops non-finite rows anyway)
-        with self._lock:
-            self._positions[drone] = p
-            if drone == self.lower:
-                self._t_s = max(self._t_s, t_s)
-            rec = self._recording
-            if rec is not None and rec.wants(t_s):
-                rec.core.add_odometry(drone, t_s, p, q, v_world)
-                rec.add_position(drone, t_s, p)
+        self._positions[drone] = p
+        if drone == self.lower:
+            self._t_s = max(self._t_s, t_s)
+        rec = self._recording
+        if rec is not None and rec.wants(t_s):
+            rec.core.add_odometry(drone, t_s, p, q, v_world)
+            rec.add_position(drone, t_s, p)
 
     def _on_command(self, drone: str, msg: MotorCommand) -> None:
         try:
             t_s, u = motor_command_from_msg(msg)
         except LingpError:
             return
-        with self._lock:
-            rec = self._recording
-            if rec is not None and rec.wants(t_s, EDGE_MARGIN_S):
-                rec.core.add_command(drone, t_s, u)
+        rec = self._recording
+        if rec is not None and rec.wants(t_s, EDGE_MARGIN_S):
+            rec.core.add_command(drone, t_s, u)
 
-    def _on_pose(self, drone: str, msg: PoseStamped) -> None:
+    def _on_pose(self, drone: str, data: bytes) -> None:
         try:
-            t_s, p, _ = pose_from_msg(msg)
+            pose = decode_pose_stamped(data, f"/{drone}/pose")
         except LingpError:
             return
-        with self._lock:
-            rec = self._recording
-            if rec is not None and rec.wants(t_s, EDGE_MARGIN_S):
-                rec.core.add_pose(drone, t_s, p)
+        rec = self._recording
+        if rec is not None and rec.wants(pose.t_s, EDGE_MARGIN_S):
+            rec.core.add_pose(drone, pose.t_s, np.array(pose.position_m))
 
     def _on_status(self, msg: ControllerStatusMsg) -> None:
         t_s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        with self._lock:
-            rec = self._recording
-            if rec is not None and rec.wants(t_s) and msg.failsafe == FAILSAFE_HOLD:
-                rec.hold_steps += 1
+        rec = self._recording
+        if rec is not None and rec.wants(t_s) and msg.failsafe == FAILSAFE_HOLD:
+            rec.hold_steps += 1
 
     def _on_model(self, msg: GPModelMsg) -> None:
-        with self._lock:
-            self._model_version = max(self._model_version, int(msg.version))
+        self._model_version = max(self._model_version, int(msg.version))
 
     def _on_lingp(self, msg: LinearizedGP) -> None:
         if msg.valid:
-            with self._lock:
-                self._lingp_version = max(self._lingp_version, int(msg.model_version))
+            self._lingp_version = max(self._lingp_version, int(msg.model_version))
 
     # ------------------------------------------------------------- episode
-    def _wait(self, predicate: Callable[[], bool], timeout_s: float) -> bool:
-        """Poll ``predicate`` for up to ``timeout_s`` of wall time (other callbacks keep running)."""
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            if predicate():
-                return True
-            time.sleep(0.005)
-        return predicate()
-
     def _check_target(self, x_star: np.ndarray) -> str:
         """"" if x* can be flown, else why not."""
         if not np.all(np.isfinite(x_star)):
@@ -228,18 +219,18 @@ class EpisodeRunnerNode(Node):
                     f"[{list(self.region.min_m)}, {list(self.region.max_m)}] (m, params/bo.yaml region)")
         return ""
 
-    def _set_controller(self, controller: str) -> str:
+    async def _set_controller(self, controller: str) -> str:
         """Set the lower drone's controller; "" on success, else why not."""
         node = f"/{self.lower}/mpc_controller"
         if not self._controller_params.wait_for_services(timeout_sec=5.0):
             return f"{node} has no parameter service"
         future = self._controller_params.set_parameters([Parameter("controller", value=controller)])
-        if not self._wait(future.done, 5.0) or future.result() is None:
+        if not await poll_until(future.done, 5.0) or future.result() is None:
             return f"{node}: no answer to setting controller={controller!r}"
         result = future.result().results[0]
         return "" if result.successful else f"{node} refused controller={controller!r}: {result.reason}"
 
-    def _on_run_episode(self, request: RunEpisode.Request, response: RunEpisode.Response) -> RunEpisode.Response:
+    async def _on_run_episode(self, request: RunEpisode.Request, response: RunEpisode.Response) -> RunEpisode.Response:
         ep = request.episode
         result = response.result
         result.episode = ep.episode
@@ -250,20 +241,19 @@ class EpisodeRunnerNode(Node):
         t = ep.target_relative_position_m
         x_star = np.array([t.x, t.y, t.z], dtype=float)
         log = self.get_logger()
-        if not self._busy.acquire(blocking=False):
+        if self._busy:
             result.message = "another episode is being flown; one at a time"
             return response
+        self._busy = True
         try:
-            result.message = self._check_target(x_star) or self._fly(x_star, result)
+            result.message = self._check_target(x_star) or await self._fly(x_star, result)
         except LingpError as exc:
             result.message = f"episode failed: {exc}"
         finally:
-            with self._lock:
-                self._recording = None
-            self._busy.release()
+            self._recording = None
+            self._busy = False
         result.success = not result.message
-        with self._lock:
-            fill_ros_message(result, {"header": header(max(self._t_s, 0.0), "world")})
+        fill_ros_message(result, {"header": header(max(self._t_s, 0.0), "world")})
         if result.success:
             log.info(f"episode {ep.episode}: x* = {np.round(x_star, 3).tolist()}, J = {result.tracking_cost:.3g} m^2, "
                      f"{result.n_force_samples} samples")
@@ -271,34 +261,39 @@ class EpisodeRunnerNode(Node):
             log.warning(f"episode {ep.episode}: {result.message}")
         return response
 
-    def _fly(self, x_star: np.ndarray, result: EpisodeResult) -> str:
+    async def _fly(self, x_star: np.ndarray, result: EpisodeResult) -> str:
         """Fly one episode and fill ``result``'s measurements; "" on success, else the failure."""
-        if not self._wait(lambda: self._t_s >= 0 and len(self._positions) == len(self.drones), self.episode_timeout_s):
+        if not await poll_until(lambda: self._t_s >= 0 and len(self._positions) == len(self.drones),
+                                self.episode_timeout_s):
             return f"no odometry of {list(self.drones)} within {self.episode_timeout_s} s"
-        with self._lock:
-            model_version = self._model_version
+        model_version = self._model_version
         controller = episode_controller(model_version > 0)
-        if model_version > 0 and not self._wait(lambda: self._lingp_version >= model_version, self.lingp_wait_s):
+        if model_version > 0 and not await poll_until(lambda: self._lingp_version >= model_version, self.lingp_wait_s):
             # The controller falls back to nominal MPC on its own while no valid LinGP arrives; say so.
             self.get_logger().warning(f"no valid /{self.lower}/lingp of model version {model_version} within "
                                       f"{self.lingp_wait_s} s; flying anyway")
-        error = self._set_controller(controller)
+        error = await self._set_controller(controller)
         if error:
             return error
+        # The episode must start ahead of the sim, from where the drones are: read the odometry
+        # up to /clock first (it was up to 3 s of sim time behind under load, and an episode
+        # scheduled from it started in the past: the reference jumped ahead along the path).
+        if not await poll_until(lambda: self._t_s >= self._clock_s - 2.0 * self.planner.control_period_s,
+                                self.episode_timeout_s):
+            return (f"the odometry read ({self._t_s:.2f} s) did not catch up with /clock ({self._clock_s:.2f} s) "
+                    f"within {self.episode_timeout_s} s")
         plan = pass_through_plan(x_star, self.planner, self.fly, self.episode_params)
         core = episode_estimator(self.mpc_params, self.fly, self.flight_params)
-        with self._lock:
-            sched = schedule(Phase("pass_through", controller), plan, dict(self._positions), self._t_s + self.lead_s,
-                             self.transition_s, self.planner.control_period_s)
-            rec = self._recording = _Recording(sched, core, self.lower)
+        sched = schedule(Phase("pass_through", controller), plan, dict(self._positions),
+                         max(self._t_s, self._clock_s) + self.lead_s, self.transition_s, self.planner.control_period_s)
+        rec = self._recording = _Recording(sched, core, self.lower)
         for d, track in sched.tracks.items():
             self._ref_pubs[d].publish(fill_ros_message(TrajectoryReference(), trajectory_reference_msg(track)))
         # Poses arrive with the mocap latency: wait a little past the end so the last rows have a neighbour pose.
-        if not self._wait(lambda: self._t_s >= sched.t_end_s + EDGE_MARGIN_S, self.episode_timeout_s):
+        if not await poll_until(lambda: self._t_s >= sched.t_end_s + EDGE_MARGIN_S, self.episode_timeout_s):
             return (f"sim time {self._t_s:.2f} s did not reach the episode's end {sched.t_end_s:.2f} s within "
                     f"{self.episode_timeout_s} s")
-        with self._lock:
-            self._recording = None
+        self._recording = None
         return self._measure(rec, result)
 
     def _measure(self, rec: _Recording, result: EpisodeResult) -> str:
@@ -334,9 +329,7 @@ class EpisodeRunnerNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    # The service callback waits for the episode; the data callbacks and the parameter client's
-    # answers need their own threads meanwhile.
-    return run_node(EpisodeRunnerNode, args, threads=4)
+    return run_node(EpisodeRunnerNode, args)
 
 
 if __name__ == "__main__":

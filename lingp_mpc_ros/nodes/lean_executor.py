@@ -22,12 +22,13 @@ from __future__ import annotations
 import math
 import time
 from contextlib import ExitStack
-from typing import Optional
+from typing import Callable, Optional
 
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor, TimeoutException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor, TimeoutException, TimeoutObject
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.node import Node
 from rclpy.subscription import Subscription
+from rclpy.task import Future
 from rclpy.utilities import timeout_sec_to_nsec
 
 from lingp_mpc_ros.errors import LingpError
@@ -79,6 +80,12 @@ class LeanExecutor(SingleThreadedExecutor):
         """Wait up to ``timeout_sec`` (s; ``None`` = forever, 0 = not at all) and run what is ready."""
         self.run_ready(timeout_sec)
 
+    def spin_once_until_future_complete(self, future: Future, timeout_sec=None) -> None:
+        """:meth:`spin_once` (``future`` wakes the wait when done); the stock version would run
+        the subscriptions through the stock loop."""
+        future.add_done_callback(lambda _f: self.wake())
+        self.run_ready(timeout_sec.timeout if isinstance(timeout_sec, TimeoutObject) else timeout_sec)
+
     def run_ready(self, timeout_sec: Optional[float] = 0.0) -> bool:
         """:meth:`spin_once`, returning whether anything ran (False: the wait timed out)."""
         deadline_s = None if timeout_sec is None or timeout_sec < 0 else time.monotonic() + timeout_sec
@@ -127,7 +134,8 @@ class LeanExecutor(SingleThreadedExecutor):
         return ran
 
     def _run_tasks(self) -> bool:
-        """Run the pending tasks once each (what the stock loop does before it waits)."""
+        """Run or resume the pending tasks once each (what the stock loop does before it waits);
+        whether one of them finished."""
         with self._tasks_lock:
             pending = [task for task, _, _ in self._tasks if not task.executing() and not task.done()]
         for task in pending:
@@ -136,7 +144,9 @@ class LeanExecutor(SingleThreadedExecutor):
                 raise task.exception()
         with self._tasks_lock:
             self._tasks = [entry for entry in self._tasks if not entry[0].done() and not entry[0].cancelled()]
-        return bool(pending)
+        # A coroutine that only polled and still waits is no progress: a wait with nothing else
+        # ready still times out.
+        return any(task.done() for task in pending)
 
     def _rare_ready(self) -> bool:
         """Whether a service, a client or a QoS event has something (a wait that does not block)."""
@@ -180,13 +190,22 @@ class LeanExecutor(SingleThreadedExecutor):
 
     def _run_stock(self) -> bool:
         """Let the stock executor run whatever it finds ready now; services, clients and events
-        stay ready until taken, so it finds what :meth:`_rare_ready` saw."""
+        stay ready until taken, so it finds what :meth:`_rare_ready` saw.
+
+        The stock generator also yields every pending task (e.g. a coroutine service callback
+        that awaits) before it waits, again on each call: one it yields a second time ends this
+        pass, and :meth:`_run_tasks` resumes it from then on.
+        """
         ran = False
+        seen = set()
         while True:
             try:
                 handler, _, _ = self.wait_for_ready_callbacks(timeout_sec=0.0)
             except TimeoutException:
                 return ran
+            if handler in seen:
+                return ran
+            seen.add(handler)
             handler()
             if handler.exception() is not None:
                 raise handler.exception()
@@ -203,3 +222,28 @@ class LeanExecutor(SingleThreadedExecutor):
         else:
             sub.callback(*taken)
         return True
+
+
+class _NextRound:
+    """Awaiting it hands control back to the executor until its next round (one poll step)."""
+
+    def __await__(self):
+        yield
+
+
+async def poll_until(predicate: Callable[[], bool], timeout_s: float) -> bool:
+    """In a coroutine callback: whether ``predicate()`` came true within ``timeout_s`` of wall time.
+
+    E.g. an ``async def`` service callback that waits for the data callbacks: on
+    :class:`LeanExecutor` it is checked once per round (each message handled, at least every
+    ``rare_poll_period_s``), and the node's other callbacks run meanwhile on the same thread,
+    so nothing needs a lock. The waiting callback holds its callback group until it returns
+    (rclpy's rule): give it a ``ReentrantCallbackGroup``, or the services and clients of its
+    group (e.g. a client it awaits) are not served meanwhile.
+    """
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        if time.monotonic() >= deadline:
+            return predicate()
+        await _NextRound()
+    return True

@@ -13,12 +13,13 @@ import time
 
 import pytest
 import rclpy
+from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile
 from std_msgs.msg import Int32
 from std_srvs.srv import SetBool
 
-from lingp_mpc_ros.nodes.lean_executor import LeanExecutor
+from lingp_mpc_ros.nodes.lean_executor import LeanExecutor, poll_until
 from tests.harness import next_domain_id
 
 TOPICS = ("/a", "/b", "/c")
@@ -106,6 +107,56 @@ def test_services_clients_and_timers_are_served(context):
     while len(ticks) < 3 and time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.05)
     assert len(ticks) >= 3
+    executor.shutdown()
+    node.destroy_node()
+
+
+def test_a_coroutine_service_waits_while_the_subscriptions_run(context):
+    # The episode runner's pattern: an async service callback polls for what the data callbacks
+    # of the same node (same thread) bring; meanwhile the messages keep being handled, and a
+    # poll that is still waiting is no progress (run_ready times out instead of spinning).
+    node = rclpy.create_node("lean_coroutine", context=context)
+    received: list[int] = []
+    node.create_subscription(Int32, "/lean/data", lambda m: received.append(m.data), QoSProfile(depth=100))
+    publisher = node.create_publisher(Int32, "/lean/data", QoSProfile(depth=100))
+
+    node.create_service(SetBool, "/lean/inner", lambda req, res: setattr(res, "success", True) or res)
+    inner = node.create_client(SetBool, "/lean/inner")
+    waiting: list[int] = []
+
+    async def answer_after_three(request, response):
+        # Like the runner setting the controller's parameter: a client call of its own first.
+        asked = inner.call_async(SetBool.Request(data=True))
+        if not await poll_until(asked.done, 5.0):
+            response.message = "no answer from /lean/inner"
+            return response
+        start = len(received)
+        waiting.append(start)
+        response.success = await poll_until(lambda: len(received) >= start + 3, 10.0)
+        response.message = f"{len(received) - start} messages while waiting"
+        return response
+
+    node.create_service(SetBool, "/lean/after_three", answer_after_three, callback_group=ReentrantCallbackGroup())
+    client = node.create_client(SetBool, "/lean/after_three")
+    executor = LeanExecutor(context=context, rare_poll_period_s=0.01)
+    executor.add_node(node)
+    deadline = time.monotonic() + 10.0
+    while not (client.service_is_ready() and inner.service_is_ready()) or publisher.get_subscription_count() < 1:
+        assert time.monotonic() < deadline, "service or subscription not discovered"
+        executor.spin_once(timeout_sec=0.05)
+    future = client.call_async(SetBool.Request(data=True))
+    while not waiting:  # the request taken, the inner call answered: the coroutine waits for messages
+        assert time.monotonic() < deadline, "request not taken or the inner call not answered"
+        executor.spin_once(timeout_sec=0.05)
+    start = time.monotonic()
+    assert executor.run_ready(timeout_sec=0.1) is False
+    assert time.monotonic() - start >= 0.09
+    for k in range(3):
+        publisher.publish(Int32(data=k))
+    executor.spin_until_future_complete(future, timeout_sec=5.0)
+    assert future.done() and future.result().success, future.result()
+    assert future.result().message == "3 messages while waiting"
+    assert received == [0, 1, 2]
     executor.shutdown()
     node.destroy_node()
 

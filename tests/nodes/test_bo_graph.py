@@ -22,8 +22,9 @@ from rclpy.qos import QoSProfile
 from lingp_mpc_ros.bo import load_bo_params
 from lingp_mpc_ros.launcher import ros_args
 from lingp_mpc_ros.nodes.bo_supervisor import RELIABLE_HISTORY_QOS
-from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS
+from lingp_mpc_ros.nodes.common import LOCKSTEP_QOS
 from lingp_mpc_ros.params import load_yaml, params_dir
+from lingp_mpc_ros.planning import load_planner_params
 from tests.harness import RosGraph
 from tests.nodes.graph import LOWER, UPPER, swap_start_sim_config
 
@@ -32,6 +33,7 @@ BO_TIMEOUT_S = 150.0    # wall time for the whole BO (measured 36-50 s here, und
 # A short pass-through (3 s instead of 7 s) keeps the test fast; J's window (1 s before x* to the
 # end of the hold) stays inside it.
 PASS_THROUGH = {"approach_time_s": 1.5, "hold_s": 0.5, "return_time_s": 1.0}
+TRANSITION_S = 1.0      # the runner's move from where the drones are to the episode's start
 
 
 def short_planner_config(tmp_path: Path) -> Path:
@@ -40,6 +42,13 @@ def short_planner_config(tmp_path: Path) -> Path:
     path = tmp_path / "planner_short.yaml"
     path.write_text(yaml.safe_dump(data))
     return path
+
+
+def dump_force_samples(samples: list[ForceSample], path: Path) -> None:
+    """Keep the samples of a failed BO run beside the nodes' logs, to refit its models offline."""
+    rows = [(s.header.stamp.sec + 1e-9 * s.header.stamp.nanosec, *s.relative_positions_m[0:3], s.force_n.z)
+            for s in samples if s.drone == LOWER]
+    np.savetxt(path, np.array(rows).reshape(-1, 5), delimiter=",", header="t_s,dx_m,dy_m,dz_m,f_z_n")
 
 
 @pytest.fixture(scope="module")
@@ -71,14 +80,18 @@ def bo_run(tmp_path_factory):
             "mpc_upper": graph.start("mpc_controller", *ros_args([nodes_yaml], {
                 "drone": UPPER, "neighbour": "", "controller": "pid"}, namespace=f"/{UPPER}")),
             "episode_runner": graph.start("episode_runner", *ros_args([nodes_yaml], {
-                "planner_config": str(short_planner_config(tmp_path)), "transition_s": 1.0})),
+                "planner_config": str(short_planner_config(tmp_path)), "transition_s": TRANSITION_S})),
         }
         # Subscribed before the supervisor exists, so the probe sees every model version.
         probe.wait_for_topic("/bo/force_samples")
         procs["bo_supervisor"] = graph.start("bo_supervisor", *ros_args(params={
             "n_episodes": N_EPISODES, "seed": 0, "strategy": "ucb", "summary_path": str(summary)}))
-        probe.spin_until(lambda: len(seen["result"]) >= N_EPISODES and summary.exists(), BO_TIMEOUT_S,
-                         f"{N_EPISODES} BO episodes over the graph")
+        try:
+            probe.spin_until(lambda: len(seen["result"]) >= N_EPISODES and summary.exists(), BO_TIMEOUT_S,
+                             f"{N_EPISODES} BO episodes over the graph")
+        except AssertionError:
+            dump_force_samples(seen["sample"], tmp_path / "force_samples.csv")
+            raise
         last_version = max(m.version for m in seen["model"])
         probe.spin_until(lambda: any(m.valid and m.model_version == last_version for m in seen["lingp"]), 15.0,
                          f"a valid /{LOWER}/lingp of model version {last_version}")
@@ -149,3 +162,14 @@ def test_bad_requests_are_answered_with_failure_and_a_message(bo_run):
     assert not bad["nan"].success and "finite" in bad["nan"].message
     assert not bad["outside"].success and "outside the interaction region" in bad["outside"].message
     assert bad["nan"].n_force_samples == 0 and math.isnan(bad["outside"].tracking_cost)
+
+
+def test_every_episode_keeps_every_tick_of_its_window(bo_run):
+    # The runner read the stream on a multi-threaded executor and fell up to 3 s of sim time behind
+    # it: it lost samples (344-401 of 401 per episode) and scheduled episodes from stale odometry,
+    # so they started in the sim's past (one such run lost the drone: J = 0.029 m^2). Independent
+    # truth: one sample per control tick over the recorded window, the transition and the pass-through.
+    seen, _, _ = bo_run
+    period_s = load_planner_params().control_period_s
+    ticks = round((TRANSITION_S + sum(PASS_THROUGH.values())) / period_s) + 1
+    assert [r.n_force_samples for r in seen["result"]] == [ticks] * N_EPISODES

@@ -6,7 +6,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from geometry_msgs.msg import PoseStamped
 from lingp_mpc_msgs.msg import MotorCommand, PositionSetpoint, VehicleStatus
 from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile
