@@ -222,7 +222,7 @@ class EpisodeRunnerNode(Node):
     async def _set_controller(self, controller: str) -> str:
         """Set the lower drone's controller; "" on success, else why not."""
         node = f"/{self.lower}/mpc_controller"
-        if not self._controller_params.wait_for_services(timeout_sec=5.0):
+        if not await poll_until(self._controller_params.services_are_ready, 5.0):
             return f"{node} has no parameter service"
         future = self._controller_params.set_parameters([Parameter("controller", value=controller)])
         if not await poll_until(future.done, 5.0) or future.result() is None:

@@ -14,7 +14,9 @@ executor would within a node (timers before subscriptions, each in creation orde
 controller relies on it), and node by node in the order they were added (the stock executor
 keeps its nodes in a set), then the pending tasks (e.g. the done-callbacks of service calls).
 The rare entities (services, clients, QoS events) are polled every ``rare_poll_period_s`` of
-wall time and, when one is ready, handed to the stock implementation.
+wall time and, when one is ready, handed to the stock implementation. Coroutine callbacks
+(``async def``, e.g. a service that waits for an episode) are resumed once per round
+(:func:`poll_until`).
 """
 
 from __future__ import annotations
