@@ -21,6 +21,7 @@
     drones: [cf1, cf2]         # drones whose odometry, commands and poses are collected
     initial_model: ""          # .npz model to publish at start ("" = none until the first refit)
     refit_period_s: 0.0        # sim time between automatic refits (0 = only on /gp/refit)
+    refit_data_wait_s: 10.0    # a /gp/refit up to until_s waits at most this long (wall s) for the streams to be read that far
     callback_batch_period_s: 0.02  # off the lockstep's critical path: wake at most this often (wall s), take all that arrived (0 = every message)
     niceness: 10               # added to the process's nice value (0..19): the bridge and the controllers get the CPU first
     cpus: ""                   # as /mpc_controller

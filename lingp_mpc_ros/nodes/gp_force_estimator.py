@@ -6,9 +6,12 @@ Thin: ``/cfN/odom``, ``/cfN/cmd_motors`` and ``/cfN/pose`` of every drone ->
 
 Refits run outside the data callbacks, which never wait for a fit: on the ``/gp/refit``
 service (RefitModel; served by a helper node on its own executor thread, it answers when the
-fit is done) and, if
-``refit_period_s`` > 0, every that much sim time. ``initial_model`` (.npz) is published at
-start as version 1 when given.
+fit is done) and, if ``refit_period_s`` > 0, every that much sim time. A request with
+``until_s`` > 0 fits the samples up to that sim time once every stream has been read up to
+``until_s`` + ``REFIT_MARGIN_S`` (at most ``refit_data_wait_s`` of wall time): the node reads
+its stream in batches, niced, and may be seconds behind the sim, so a refit of "what arrived"
+would see a different data set in every run. ``initial_model`` (.npz) is published at start as
+version 1 when given.
 
 Parameters: params/nodes.yaml ``/gp_force_estimator`` (+ mpc.yaml model belief, fly.yaml
 estimator lag, gp.yaml fit settings).
@@ -17,7 +20,9 @@ estimator lag, gp.yaml fit settings).
 from __future__ import annotations
 
 import dataclasses
+import math
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -42,6 +47,11 @@ from lingp_mpc_ros.interfaces import fill_ros_message, gp_model_msg, motor_comma
 from lingp_mpc_ros.interfaces.cdr_state import decode_pose_stamped
 from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, declare_background, run_node
 
+#: Sim time (s) every stream must be read past ``until_s`` before a refit up to it: the samples
+#: at ``until_s`` need the derivative window (savgol_window_s / 2) and the neighbour's next
+#: pose (the mocap latency) beyond it.
+REFIT_MARGIN_S = 0.2
+
 
 class GpForceEstimatorNode(Node):
     def __init__(self) -> None:
@@ -49,9 +59,13 @@ class GpForceEstimatorNode(Node):
         self.drones = [d for d in self.declare_parameter("drones", ["cf1", "cf2"]).value if d]
         initial_model = str(self.declare_parameter("initial_model", "").value)
         self.refit_period_s = float(self.declare_parameter("refit_period_s", 0.0).value)
+        self.refit_data_wait_s = float(self.declare_parameter("refit_data_wait_s", 10.0).value)
         self.background = declare_background(self)
         if not self.refit_period_s >= 0.0:
             raise ParameterError(f"gp_force_estimator: parameter refit_period_s={self.refit_period_s!r}: expected >= 0 s (0 = only on /gp/refit)")
+        if not (math.isfinite(self.refit_data_wait_s) and self.refit_data_wait_s > 0.0):
+            raise ParameterError(f"gp_force_estimator: parameter refit_data_wait_s={self.refit_data_wait_s!r}: "
+                                 "expected a finite number > 0 s")
         model = load_mpc_params().model
         self.core = ForceEstimatorCore(model.mass_kg, model.kf_n_per_radps2, load_fly_params().estimator.motor_tau_s,
                                        load_flightdata_params(), load_gp_config())
@@ -59,6 +73,7 @@ class GpForceEstimatorNode(Node):
         self._fit_lock = threading.Lock()      # one fit at a time
         self._next_refit_s = self.refit_period_s if self.refit_period_s > 0 else None
         self._t_s = 0.0
+        self._read_s: dict[tuple[str, str], float] = {}  # (stream, drone) -> latest stamp read (sim s)
         self._model_pub = self.create_publisher(GPModelMsg, "/gp/model", LATCHED_QOS)
         for d in self.drones:
             # The 100 Hz state stream arrives serialized and is read by interfaces.cdr_state.
@@ -84,6 +99,7 @@ class GpForceEstimatorNode(Node):
             return  # a malformed sample is dropped; the core also drops non-finite rows
         with self._lock:
             self.core.add_odometry(drone, t_s, p, q, v_world)
+            self._read_s[("odom", drone)] = t_s
         self._t_s = max(self._t_s, t_s)
         if self._next_refit_s is not None and t_s >= self._next_refit_s:
             self._next_refit_s = t_s + self.refit_period_s
@@ -96,6 +112,7 @@ class GpForceEstimatorNode(Node):
             return
         with self._lock:
             self.core.add_command(drone, t_s, u)
+            self._read_s[("cmd_motors", drone)] = t_s
 
     def _on_pose(self, drone: str, data: bytes) -> None:
         try:
@@ -104,16 +121,38 @@ class GpForceEstimatorNode(Node):
             return
         with self._lock:
             self.core.add_pose(drone, pose.t_s, np.array(pose.position_m))
+            self._read_s[("pose", drone)] = pose.t_s
 
     # ------------------------------------------------------------------ fit
-    def _refit(self) -> tuple[bool, int, int, str]:
-        """Fit on a snapshot of the data; publish the model. Runs outside the executor's data callbacks."""
+    def _wait_until_read(self, t_s: float) -> str:
+        """Wait (up to ``refit_data_wait_s`` of wall time) until every stream seen so far was read
+        past ``t_s``; "" then, else the streams that were not."""
+        deadline = time.monotonic() + self.refit_data_wait_s
+        while True:
+            with self._lock:
+                behind = {f"/{drone}/{stream}": round(read_s, 3) for (stream, drone), read_s in self._read_s.items()
+                          if read_s < t_s}
+            if self._read_s and not behind:
+                return ""
+            if time.monotonic() >= deadline:
+                return (f"after {self.refit_data_wait_s} s the streams were read only up to {behind or 'nothing'} "
+                        f"(sim s), not {t_s:.3f}")
+            time.sleep(0.01)
+
+    def _refit(self, until_s: float = 0.0) -> tuple[bool, int, int, str]:
+        """Fit on a snapshot of the data (up to sim time ``until_s`` if > 0); publish the model.
+        Runs outside the executor's data callbacks."""
         with self._fit_lock:
+            note = self._wait_until_read(until_s + REFIT_MARGIN_S) if until_s > 0.0 else ""
+            if note:
+                self.get_logger().warning(f"refit up to {until_s:.3f} s: {note}; fitting what was read")
             try:
                 with self._lock:
                     samples = self.core.samples()
                     self.core.version += 1
                     version = self.core.version
+                if until_s > 0.0:
+                    samples = samples.select(samples.t_s <= until_s)
                 result = fit_force_model(samples, self.core.gp_config)
             except LingpError as exc:
                 self.get_logger().error(f"refit failed: {exc}")
@@ -122,10 +161,15 @@ class GpForceEstimatorNode(Node):
             n = int(samples.d_m.shape[0])
             self._model_pub.publish(fill_ros_message(GPModelMsg(), gp_model_msg(model, self._t_s, n_samples=n)))
             self.get_logger().info(f"published GP model version {version} from {n} samples ({result.message})")
-            return True, version, n, "" if result.success else f"optimizer: {result.message}"
+            notes = [note] + ([] if result.success else [f"optimizer: {result.message}"])
+            return True, version, n, "; ".join(filter(None, notes))
 
     def _on_refit(self, request: RefitModel.Request, response: RefitModel.Response) -> RefitModel.Response:
-        response.success, response.version, response.n_samples, response.message = self._refit()
+        until_s = float(request.until_s)
+        if not math.isfinite(until_s):
+            response.success, response.message = False, f"until_s = {until_s!r}: expected a sim time in s (<= 0: all)"
+            return response
+        response.success, response.version, response.n_samples, response.message = self._refit(until_s)
         return response
 
     def close(self) -> None:

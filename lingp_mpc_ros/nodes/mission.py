@@ -6,9 +6,9 @@ in sim time behind a transition from the drones' current positions
 ``mpc_controller`` node, publishes every drone's ``/cfN/reference`` (latched) and
 announces the phase on ``/mission/phase`` (std_msgs/String, JSON: name, controller,
 t_start_s, t_end_s, metric_window_s) so the bag can be cut into phases. After a
-``collect`` phase it calls ``/gp/refit`` and waits for the model. Sim time is read from
-the lower drone's odometry stamps. When the last phase has ended it publishes
-``/mission/done`` and exits with code 0. Before the first phase it waits until the
+``collect`` phase it calls ``/gp/refit`` for the samples up to the phase's end and waits for
+the model. Sim time is read from the lower drone's odometry stamps. When the last phase has
+ended it publishes ``/mission/done`` and exits with code 0. Before the first phase it waits until the
 ``recorder_node`` subscribes to every published topic, the drones' odometry and answer
 topics among them, so the bag holds the whole flight (nothing moves before: the controllers
 wait for their references, the bridge for them).
@@ -178,7 +178,8 @@ class MissionNode(Node):
                 self.exit_code = 1
                 self._start_next()
                 return
-            self._refit_future = self._refit.call_async(RefitModel.Request())
+            # The samples of what was flown so far, the same in every run (the estimator may lag the sim).
+            self._refit_future = self._refit.call_async(RefitModel.Request(until_s=float(finished.t_end_s)))
             return
         self._start_next()
 
