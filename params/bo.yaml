@@ -30,6 +30,6 @@
       seed: 0
       max_iter: 100
       max_opt_points: 400
-      exact_likelihood_max_points: 1000   # so the hyper-parameters come from the exact likelihood (gp.yaml)
+      exact_likelihood_max_points: 1000   # one or two episodes: hyper-parameters from the exact likelihood (gp.yaml)
       min_points: 5
       output_component: 2

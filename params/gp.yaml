@@ -26,7 +26,7 @@
       max_iter: 200
       jitter: 1.0e-8
       max_opt_points: 2000           # hyper-parameters on a seeded subset; weights use all points
-      exact_likelihood_max_points: 1000  # sparse: hyper-parameters from the exact likelihood up to this many points (DTC's overfits small path-like sets)
+      exact_likelihood_max_points: 1000  # sparse: hyper-parameters from the exact likelihood for data sets up to this many points (DTC's overfits small path-like sets)
       min_points: 5
       log_lengthscale_bounds: [-5.0, 2.0]   # ln m
       log_variance_bounds: [-16.0, 0.0]     # ln N^2

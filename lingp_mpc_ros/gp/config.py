@@ -37,11 +37,14 @@ class GPConfig:
         The hyper-parameters are optimised on a seeded random subset of at most this many
         points (0 = all); the model weights always use all points.
     exact_likelihood_max_points
-        A sparse GP whose optimisation set has at most this many points gets its
-        hyper-parameters from the exact marginal likelihood (0 = always DTC's). DTC's
-        approximate likelihood overfits small, path-like data sets (one BO pass-through:
-        hyper-parameters at their bounds and predictions of several N where the data span
-        0.07 N); the exact one is stable there and cheap at this size. The predictor stays DTC.
+        A sparse GP fitted on at most this many points (the whole data set, not the
+        optimisation subset) gets its hyper-parameters from the exact marginal likelihood
+        (0 = always DTC's). DTC's approximate likelihood overfits small, path-like data sets
+        (one BO pass-through: hyper-parameters at their bounds and predictions of several N
+        where the data span 0.07 N); the exact one is stable there and cheap at this size.
+        Larger sets keep DTC's: the exact likelihood on the 400-point subset of a whole BO
+        run's data gave the table's BO runs flat early models, and 3 of 10 runs never
+        sampled the downwash (Table I at 10.8 mm, nominal). The predictor stays DTC.
     min_points
         Fewer training points than this is an error.
     log_lengthscale_bounds, log_variance_bounds, log_alpha_bounds, log_noise_bounds

@@ -232,8 +232,8 @@ def fit_gp(x: np.ndarray, y: np.ndarray, config: Optional[GPConfig] = None,
     if cfg.max_opt_points and x.shape[0] > cfg.max_opt_points:
         pick = np.random.default_rng(cfg.seed).choice(x.shape[0], int(cfg.max_opt_points), replace=False)
         x_opt, y_opt = x[pick], y[pick]
-    # Small sets: the exact likelihood (GPConfig.exact_likelihood_max_points says why).
-    exact_likelihood = z is None or x_opt.shape[0] <= int(cfg.exact_likelihood_max_points)
+    # Small data sets: the exact likelihood (GPConfig.exact_likelihood_max_points says why).
+    exact_likelihood = z is None or x.shape[0] <= int(cfg.exact_likelihood_max_points)
 
     bounds = _bounds(kernel0, cfg)
     lo, hi = np.array(bounds).T
