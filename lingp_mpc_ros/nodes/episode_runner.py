@@ -92,7 +92,9 @@ class _Recording:
         self.hold_steps = 0
 
     def wants(self, t_s: float, margin_s: float = 0.0) -> bool:
-        return self.sched.t_start_s - margin_s <= t_s <= self.sched.t_end_s + margin_s
+        # in_window's 1 ns tolerance: the edges are sums of sim times and durations, and a tick
+        # on an edge must not fall out by rounding (400 instead of 401 samples).
+        return bool(in_window(t_s, (self.sched.t_start_s - margin_s, self.sched.t_end_s + margin_s)))
 
     def add_position(self, drone: str, t_s: float, p_m: np.ndarray) -> None:
         self.t_s.setdefault(drone, []).append(float(t_s))
