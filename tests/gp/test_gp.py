@@ -238,3 +238,30 @@ def test_sparse_fit_of_one_bo_episode_stays_within_the_data():
         assert np.abs(mean).max() <= 1.5 * np.abs(y).max(), (trial, np.abs(mean).max())
         gradient = np.array([model.mean_gradient(p) for p in grid[::5]])
         assert np.abs(gradient).max() < 5.0, (trial, np.abs(gradient).max())
+
+
+@pytest.mark.parametrize("n_points, exact", [(800, True), (1500, False)])
+def test_sparse_hyper_parameters_come_from_the_exact_likelihood_only_for_small_data_sets(monkeypatch, n_points, exact):
+    # The rule is on the whole data set, not on the 400-point optimisation subset: with the exact
+    # likelihood on the subset of a whole BO run's data, 3 of 10 in-process BO runs of Table I
+    # never learned the downwash (they ended at the nominal 10.8 mm).
+    import dataclasses
+
+    from lingp_mpc_ros.gp import regression
+
+    calls = {"exact": 0, "dtc": 0}
+    for name in ("nll_exact", "nll_dtc"):
+        original = getattr(regression, name)
+
+        def spy(*args, _original=original, _key=name[4:], **kwargs):
+            calls[_key] += 1
+            return _original(*args, **kwargs)
+
+        monkeypatch.setattr(regression, name, spy)
+    rng = np.random.default_rng(0)
+    x = rng.uniform(-0.2, 0.2, (n_points, 3))
+    y = -0.08 * np.exp(-(x[:, 0] ** 2 + x[:, 1] ** 2) / (2 * 0.05**2)) + rng.normal(0, 0.002, n_points)
+    cfg = dataclasses.replace(GPConfig(), method="sparse", num_inducing=20, max_opt_points=400,
+                              exact_likelihood_max_points=1000, max_iter=20)
+    fit_gp(x, y, cfg)
+    assert (calls["exact"] > 0, calls["dtc"] > 0) == (exact, not exact), calls
