@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import importlib
 import math
@@ -9,7 +10,7 @@ import os
 import signal
 import sys
 import time
-from typing import Callable, Sequence
+from typing import Callable, Iterator, Sequence
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
@@ -152,8 +153,10 @@ class StopOnSignals:
     bridge, stopped mid-stream by the BO-graph test in CI). Either way the node exits with a
     traceback and code 1 instead of closing; a node flooded with messages did so on 13 of 40
     SIGINTs here. With these handlers the running callback finishes, the loop ends and every
-    ``close()`` runs. A second signal raises ``KeyboardInterrupt``, for a node stuck in a
-    callback. Use with ``rclpy.init(..., signal_handler_options=SignalHandlerOptions.NO)``.
+    ``close()`` runs. A second signal raises ``KeyboardInterrupt`` inside :meth:`interruptible`
+    (the spin: a callback that does not return) and is only noted outside it, so that the
+    drain and every ``close()`` (the recorder's bag summary) complete. Use with
+    ``rclpy.init(..., signal_handler_options=SignalHandlerOptions.NO)``, around the whole run.
     """
 
     SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -161,15 +164,25 @@ class StopOnSignals:
     def __init__(self) -> None:
         self.received: list[int] = []
         self._previous: dict[int, object] = {}
+        self._interruptible = False
 
     def __call__(self) -> bool:
         """Whether a stop was requested."""
         return bool(self.received)
 
     def _on_signal(self, signum: int, _frame) -> None:
-        if self.received:
+        if self.received and self._interruptible:
             raise KeyboardInterrupt
         self.received.append(signum)
+
+    @contextlib.contextmanager
+    def interruptible(self) -> Iterator[None]:
+        """Within: a repeated signal raises ``KeyboardInterrupt``."""
+        self._interruptible = True
+        try:
+            yield
+        finally:
+            self._interruptible = False
 
     def __enter__(self) -> "StopOnSignals":
         for sig in self.SIGNALS:
@@ -236,8 +249,8 @@ def run_nodes(make_nodes: Sequence[Callable[[], Node]], args: Sequence[str] | No
     rclpy.init(args=list(sys.argv if args is None else args), signal_handler_options=SignalHandlerOptions.NO)
     nodes: list[Node] = []
     code = 0
-    try:
-        with StopOnSignals() as stop:
+    with StopOnSignals() as stop:
+        try:
             for make_node in make_nodes:
                 nodes.append(make_node())
             pin_process(*nodes)
@@ -247,19 +260,20 @@ def run_nodes(make_nodes: Sequence[Callable[[], Node]], args: Sequence[str] | No
             background = [n.background for n in nodes if getattr(n, "background", None) is not None]
             if background and len(nodes) > 1:
                 raise LingpError("a node with background settings (callback_batch_period_s, niceness) must run alone in its process")
-            spin_until(executor, stop, *background)
+            with stop.interruptible():
+                spin_until(executor, stop, *background)
             if drain_on_stop_s > 0.0:
                 run_ready_callbacks(executor, time.monotonic() + drain_on_stop_s)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except LingpError as exc:
-        print(f"{os.path.basename(sys.argv[0]) or 'node'}: error: {exc}", file=sys.stderr)
-        code = 2
-    finally:
-        for node in reversed(nodes):
-            close = getattr(node, "close", None)
-            if close is not None:
-                close()
-            node.destroy_node()
-        rclpy.try_shutdown()
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        except LingpError as exc:
+            print(f"{os.path.basename(sys.argv[0]) or 'node'}: error: {exc}", file=sys.stderr)
+            code = 2
+        finally:
+            for node in reversed(nodes):
+                close = getattr(node, "close", None)
+                if close is not None:
+                    close()
+                node.destroy_node()
+            rclpy.try_shutdown()
     return code

@@ -193,23 +193,24 @@ def main(args: list[str] | None = None) -> int:
 
     rclpy.init(args=list(sys.argv if args is None else args), signal_handler_options=SignalHandlerOptions.NO)
     node = None
-    try:
-        with StopOnSignals() as stop:
+    with StopOnSignals() as stop:
+        try:
             node = MissionNode()
             pin_process(node)
             executor = LeanExecutor()
             executor.add_node(node)
-            spin_until(executor, lambda: node.done or stop(), node.background)
+            with stop.interruptible():
+                spin_until(executor, lambda: node.done or stop(), node.background)
             return node.exit_code if node.done else 130
-    except (KeyboardInterrupt, ExternalShutdownException):
-        return 130
-    except LingpError as exc:
-        print(f"mission: error: {exc}", file=sys.stderr)
-        return 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        except (KeyboardInterrupt, ExternalShutdownException):
+            return 130
+        except LingpError as exc:
+            print(f"mission: error: {exc}", file=sys.stderr)
+            return 2
+        finally:
+            if node is not None:
+                node.destroy_node()
+            rclpy.try_shutdown()
 
 
 if __name__ == "__main__":

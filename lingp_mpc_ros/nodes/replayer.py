@@ -135,17 +135,18 @@ def replay(bag: str, rate: float = 1.0, topics: Sequence[str] | None = None, loo
     """Replay ``bag`` in this process (used by ``lingp replay`` and the ``replayer`` executable)."""
     rclpy.init(args=list(args) if args is not None else None, signal_handler_options=SignalHandlerOptions.NO)
     node = None
-    try:
-        with StopOnSignals() as stop:
+    with StopOnSignals() as stop:
+        try:
             node = Replayer(bag=bag, rate=rate, topics=topics, loop=loop)
-            node.play(until=stop)
+            with stop.interruptible():
+                node.play(until=stop)
             node.get_logger().info(f"replayed {node.published} messages from {node.bag_path}")
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        except (KeyboardInterrupt, ExternalShutdownException):
+            pass
+        finally:
+            if node is not None:
+                node.destroy_node()
+            rclpy.try_shutdown()
     return 0
 
 

@@ -1,10 +1,11 @@
 """Test node run by :func:`lingp_mpc_ros.nodes.common.run_node`: republishes every /test/motors
 message on /test/echo from inside its callback, the pattern of the bridge and the controllers.
 
-    python echo_node.py [--stall]
+    python echo_node.py [--stall] [--slow-close]
 
 Prints "echoing" at its first message and "closed after <n>" from ``close()``. ``--stall``
-sleeps forever in the first callback instead (a node stuck in a callback).
+sleeps forever in the first callback instead (a node stuck in a callback); ``--slow-close``
+prints "closing" and takes 1 s to close (a recorder writing its summary).
 """
 
 import sys
@@ -17,6 +18,7 @@ from rclpy.qos import QoSProfile
 from lingp_mpc_ros.nodes.common import run_node
 
 STALL = "--stall" in sys.argv
+SLOW_CLOSE = "--slow-close" in sys.argv
 
 
 class EchoNode(Node):
@@ -35,8 +37,11 @@ class EchoNode(Node):
         self._pub.publish(msg)
 
     def close(self) -> None:
+        if SLOW_CLOSE:
+            print("closing", flush=True)
+            time.sleep(1.0)
         print(f"closed after {self.count}", flush=True)
 
 
 if __name__ == "__main__":
-    sys.exit(run_node(EchoNode, [a for a in sys.argv if a != "--stall"]))
+    sys.exit(run_node(EchoNode, [a for a in sys.argv if a not in ("--stall", "--slow-close")]))

@@ -50,3 +50,15 @@ def test_a_second_signal_stops_a_node_stuck_in_a_callback(ros_graph):
     assert echo.stop() == 0, echo.output()
     assert "closed after 1" in echo.output(), echo.output()
     talker.stop()
+
+
+def test_a_second_signal_while_closing_lets_close_finish(ros_graph):
+    # Once the spin has ended, the nodes drain and close (the recorder writes its bag's summary):
+    # a repeated Ctrl-C must not cut that short.
+    talker = ros_graph.start_script(HERE / "talker.py", "--rate-hz", "100", "--duration-s", "600")
+    echo = start_echo(ros_graph, "--slow-close")
+    echo.popen.send_signal(signal.SIGINT)
+    wait_until(lambda: "closing" in echo.output() or not echo.running, 10.0, "the echo node's close()")
+    assert echo.stop() == 0, echo.output()
+    assert "closed after" in echo.output() and "Traceback" not in echo.output(), echo.output()
+    talker.stop()
