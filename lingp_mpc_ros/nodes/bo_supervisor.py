@@ -28,7 +28,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import threading
-import time
 from pathlib import Path
 
 import numpy as np
@@ -43,7 +42,7 @@ from lingp_mpc_ros.bo import BoSupervisor, EpisodeOutcome, load_bo_params
 from lingp_mpc_ros.bo.bo_params import STRATEGIES
 from lingp_mpc_ros.errors import ParameterError
 from lingp_mpc_ros.interfaces import fill_ros_message, gp_model_msg
-from lingp_mpc_ros.nodes.common import LATCHED_QOS, run_node
+from lingp_mpc_ros.nodes.common import LATCHED_QOS, run_node, wait_until
 
 #: Every sample and every result must arrive, also for a subscriber that joins late.
 RELIABLE_HISTORY_QOS = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE,
@@ -112,12 +111,7 @@ class BoSupervisorNode(Node):
 
     # ----------------------------------------------------------------- loop
     def _wait(self, predicate, timeout_s: float) -> bool:
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline and not self._stop.is_set():
-            if predicate():
-                return True
-            time.sleep(0.01)
-        return predicate()
+        return wait_until(predicate, timeout_s, stop=self._stop.is_set)
 
     def _run(self) -> None:
         log = self.get_logger()

@@ -212,6 +212,20 @@ def spin_until(executor: Executor, until: Callable[[], bool], settings: Backgrou
         run_ready_callbacks(executor)
 
 
+def wait_until(predicate: Callable[[], bool], timeout_s: float, stop: Callable[[], bool] = lambda: False,
+               poll_s: float = 0.01) -> bool:
+    """From a thread other than the executor's (a worker, a service's own executor): whether
+    ``predicate()`` came true within ``timeout_s`` of wall time, polled every ``poll_s``;
+    gives up early once ``stop()``. In a coroutine callback use
+    :func:`~lingp_mpc_ros.nodes.lean_executor.poll_until` instead."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline and not stop():
+        if predicate():
+            return True
+        time.sleep(poll_s)
+    return predicate()
+
+
 def run_ready_callbacks(executor: LeanExecutor, deadline_s: float = math.inf) -> None:
     """Run callbacks until a wait finds nothing ready (one wait takes one message per subscription)
     or ``time.monotonic()`` passes ``deadline_s``."""

@@ -22,8 +22,8 @@ from __future__ import annotations
 import dataclasses
 import math
 import threading
-import time
 from pathlib import Path
+from typing import Optional
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
@@ -45,7 +45,7 @@ from lingp_mpc_ros.gp.model import GPModel
 from lingp_mpc_ros.gp.training import fit_force_model
 from lingp_mpc_ros.interfaces import fill_ros_message, gp_model_msg, motor_command_from_msg, odometry_from_raw
 from lingp_mpc_ros.interfaces.cdr_state import decode_pose_stamped
-from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, declare_background, run_node
+from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, declare_background, run_node, wait_until
 
 #: Sim time (s) every stream must be read past ``until_s`` before a refit up to it: the samples
 #: at ``until_s`` need the derivative window (savgol_window_s / 2) and the neighbour's next
@@ -124,20 +124,22 @@ class GpForceEstimatorNode(Node):
             self._read_s[("pose", drone)] = pose.t_s
 
     # ------------------------------------------------------------------ fit
+    def _streams_behind(self, t_s: float) -> Optional[dict[str, float]]:
+        """The streams seen so far that were not read past ``t_s`` (topic -> latest stamp, sim s);
+        None before any was seen."""
+        with self._lock:
+            if not self._read_s:
+                return None
+            return {f"/{drone}/{stream}": round(read_s, 3) for (stream, drone), read_s in self._read_s.items()
+                    if read_s < t_s}
+
     def _wait_until_read(self, t_s: float) -> str:
         """Wait (up to ``refit_data_wait_s`` of wall time) until every stream seen so far was read
         past ``t_s``; "" then, else the streams that were not."""
-        deadline = time.monotonic() + self.refit_data_wait_s
-        while True:
-            with self._lock:
-                behind = {f"/{drone}/{stream}": round(read_s, 3) for (stream, drone), read_s in self._read_s.items()
-                          if read_s < t_s}
-            if self._read_s and not behind:
-                return ""
-            if time.monotonic() >= deadline:
-                return (f"after {self.refit_data_wait_s} s the streams were read only up to {behind or 'nothing'} "
-                        f"(sim s), not {t_s:.3f}")
-            time.sleep(0.01)
+        if wait_until(lambda: self._streams_behind(t_s) == {}, self.refit_data_wait_s):
+            return ""
+        return (f"after {self.refit_data_wait_s} s the streams were read only up to "
+                f"{self._streams_behind(t_s) or 'nothing'} (sim s), not {t_s:.3f}")
 
     def _refit(self, until_s: float = 0.0) -> tuple[bool, int, int, str]:
         """Fit on a snapshot of the data (up to sim time ``until_s`` if > 0); publish the model.
