@@ -1,9 +1,15 @@
 #!/usr/bin/env bash
 # Create or update the project's virtual environment: idempotent, no system-wide paths.
-#   1. .venv (python3 -m venv) on first use;
-#   2. the pinned Python dependencies of requirements.txt (ROS 2 Jazzy wheels included);
-#   3. the interface package msg_defs/ built with CMake and installed into the venv prefix;
-#   4. this package installed editable, plus its ament-index/lib layout for `ros2 run`.
+#   1. .venv (python3 -m venv, without pip: pip comes pinned from requirements.txt) on first use;
+#   2. the installer: uv, pinned in requirements.txt, put into the venv by the system python's pip.
+#      If that fails (or LINGP_INSTALLER=pip), the venv gets pip from ensurepip and pip installs
+#      everything instead: same pins, about half a minute slower;
+#   3. the pinned Python dependencies of requirements.txt (ROS 2 Jazzy wheels included);
+#   4. the interface package msg_defs/ built with CMake (unity build: tools/msg_defs_unity.cmake)
+#      and installed into the venv prefix;
+#   5. this package installed editable, plus its ament-index/lib layout for `ros2 run`.
+# Steps 3 and 4 overlap: the ROS wheels (what the msg build needs) are installed first, then the
+# rest of requirements.txt is installed while msg_defs/ builds in the background.
 # Each step is skipped when the inputs it depends on have not changed since it last ran
 # (a hash of those inputs is kept in .venv/.stamp-<step>).
 set -euo pipefail
@@ -13,7 +19,7 @@ venv=${LINGP_VENV:-$root/.venv}
 python=${PYTHON:-python3}
 cd "$root"
 
-say() { printf '[setup] %s\n' "$*"; }
+say() { printf '[setup %3d s] %s\n' "$SECONDS" "$*"; }
 
 logs="$root/build"
 mkdir -p "$logs"
@@ -26,44 +32,85 @@ up_to_date() {  # up_to_date STEP HASH
 
 mark_done() { echo "$2" > "$venv/.stamp-$1"; }
 
-start=$(date +%s)
+logged() {  # logged LOG CMD...: run CMD with its output in LOG; on failure show the log's end
+  local log=$1
+  shift
+  "$@" > "$log" 2>&1 || { say "FAILED ($log): $*"; tail -30 "$log"; return 1; }
+}
 
 if [ ! -x "$venv/bin/python" ]; then
   say "creating $venv"
-  "$python" -m venv "$venv"
+  "$python" -m venv --without-pip "$venv"
 fi
 
-hash=$(fingerprint requirements.txt)
-if ! up_to_date requirements "$hash"; then
-  say "installing pinned dependencies (requirements.txt)"
-  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r requirements.txt > "$logs/pip.log" 2>&1 \
-    || { tail -30 "$logs/pip.log"; exit 1; }
-  mark_done requirements "$hash"
+uv_pin=$(grep -E '^uv==' requirements.txt)
+uv="$venv/bin/uv"
+if [ "${LINGP_INSTALLER:-uv}" = pip ]; then
+  uv=""
+elif [ "$("$uv" --version 2>/dev/null | cut -d' ' -f2)" != "${uv_pin#uv==}" ]; then
+  # pip's --python (pip >= 22.3) installs into the venv, so the venv itself needs no pip for this.
+  "$python" -m pip --python "$venv/bin/python" install --quiet --disable-pip-version-check "$uv_pin" \
+    > "$logs/uv.log" 2>&1 || { say "could not install $uv_pin ($logs/uv.log): installing with pip instead"; uv=""; }
+fi
+if [ -z "$uv" ] && ! "$venv/bin/python" -m pip --version > /dev/null 2>&1; then
+  logged "$logs/ensurepip.log" "$venv/bin/python" -m ensurepip
 fi
 
-hash=$(fingerprint $(find msg_defs -type f \( -name '*.msg' -o -name '*.srv' -o -name '*.txt' -o -name '*.cmake' -o -name '*.xml' \) | sort) requirements.txt)
-if ! up_to_date msgs "$hash"; then
-  say "building msg_defs/ (lingp_mpc_msgs) into $venv"
-  build="$root/build/msg_defs"
+install() {  # install LOG PIP-ARGS...: uv pip install into the venv, or pip when there is no uv
+  local log=$1
+  shift
+  if [ -n "$uv" ]; then
+    logged "$log" "$uv" pip install --python "$venv/bin/python" "$@"
+  else
+    logged "$log" "$venv/bin/python" -m pip install --disable-pip-version-check "$@"
+  fi
+}
+
+build_msgs() {
+  local build="$root/build/msg_defs"
   rm -rf "$build"
-  cmake -S msg_defs -B "$build" -DCMAKE_INSTALL_PREFIX="$venv" -DCMAKE_PREFIX_PATH="$venv" \
-    -DPython3_EXECUTABLE="$venv/bin/python" -DBUILD_TESTING=OFF > "$logs/msg_defs.configure.log" 2>&1 \
-    || { tail -30 "$logs/msg_defs.configure.log"; exit 1; }
-  cmake --build "$build" -j"$(nproc)" > "$logs/msg_defs.build.log" 2>&1 \
-    || { tail -30 "$logs/msg_defs.build.log"; exit 1; }
-  cmake --install "$build" > /dev/null
-  mark_done msgs "$hash"
+  logged "$logs/msg_defs.configure.log" cmake -S msg_defs -B "$build" -DCMAKE_INSTALL_PREFIX="$venv" \
+    -DCMAKE_PREFIX_PATH="$venv" -DPython3_EXECUTABLE="$venv/bin/python" -DBUILD_TESTING=OFF \
+    -DCMAKE_PROJECT_INCLUDE="$root/tools/msg_defs_unity.cmake" \
+    && logged "$logs/msg_defs.build.log" cmake --build "$build" -j"$(nproc)" \
+    && logged "$logs/msg_defs.install.log" cmake --install "$build"
+}
+
+req_hash=$(fingerprint requirements.txt)
+msgs_hash=$(fingerprint $(find msg_defs -type f \( -name '*.msg' -o -name '*.srv' -o -name '*.txt' -o -name '*.cmake' -o -name '*.xml' \) | sort) requirements.txt)
+msgs_pid=""
+if ! up_to_date msgs "$msgs_hash"; then
+  if ! up_to_date requirements "$req_hash"; then
+    # The msg build needs the ROS wheels (and catkin-pkg); their own dependencies come along,
+    # held to requirements.txt's pins by -c.
+    say "installing the ROS 2 wheels (what msg_defs/ needs to build)"
+    install "$logs/pip-ros.log" -c requirements.txt $(grep -E '^(ros-[a-z0-9-]+|catkin-pkg)==' requirements.txt)
+  fi
+  say "building msg_defs/ (lingp_mpc_msgs) into $venv, in the background"
+  build_msgs &
+  msgs_pid=$!
+fi
+
+if ! up_to_date requirements "$req_hash"; then
+  say "installing pinned dependencies (requirements.txt)"
+  install "$logs/pip.log" -r requirements.txt || { [ -z "$msgs_pid" ] || wait "$msgs_pid" || true; exit 1; }
+  mark_done requirements "$req_hash"
+fi
+
+if [ -n "$msgs_pid" ]; then
+  wait "$msgs_pid" || exit 1
+  say "msg_defs/ built and installed"
+  mark_done msgs "$msgs_hash"
 fi
 
 hash=$(fingerprint setup.py setup.cfg package.xml requirements.txt $(find launch params -name '*.launch.py' -o -name '*.yaml' 2>/dev/null | sort))
 if ! up_to_date package "$hash"; then
   say "installing lingp_mpc_ros (editable) and its ros2-run layout"
-  "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps --no-build-isolation -e . \
-    > "$logs/pip-editable.log" 2>&1 || { tail -30 "$logs/pip-editable.log"; exit 1; }
-  # pip's editable wheels leave data_files out; install_data puts the ament index marker,
+  install "$logs/pip-editable.log" --no-deps --no-build-isolation -e .
+  # Editable wheels leave data_files out; install_data puts the ament index marker,
   # share/lingp_mpc_ros/package.xml and lib/lingp_mpc_ros/<exe> into the venv prefix.
   "$venv/bin/python" -W ignore setup.py --quiet install_data --install-dir "$venv" > /dev/null
   mark_done package "$hash"
 fi
 
-say "environment ready in $venv ($(( $(date +%s) - start )) s)"
+say "environment ready in $venv"
