@@ -77,7 +77,7 @@ build_msgs() {
 }
 
 req_hash=$(fingerprint requirements.txt)
-msgs_hash=$(fingerprint $(find msg_defs -type f \( -name '*.msg' -o -name '*.srv' -o -name '*.txt' -o -name '*.cmake' -o -name '*.xml' \) | sort) requirements.txt)
+msgs_hash=$(fingerprint $(find msg_defs -type f \( -name '*.msg' -o -name '*.srv' -o -name '*.txt' -o -name '*.cmake' -o -name '*.xml' \) | sort) requirements.txt tools/msg_defs_unity.cmake)
 msgs_pid=""
 if ! up_to_date msgs "$msgs_hash"; then
   if ! up_to_date requirements "$req_hash"; then
