@@ -98,6 +98,7 @@ if ! up_to_date requirements "$req_hash"; then
 fi
 
 if [ -n "$msgs_pid" ]; then
+  say "waiting for the msg_defs/ build"
   wait "$msgs_pid" || exit 1
   say "msg_defs/ built and installed"
   mark_done msgs "$msgs_hash"
