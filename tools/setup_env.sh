@@ -35,7 +35,7 @@ mark_done() { echo "$2" > "$venv/.stamp-$1"; }
 logged() {  # logged LOG CMD...: run CMD with its output in LOG; on failure show the log's end
   local log=$1
   shift
-  "$@" > "$log" 2>&1 || { say "FAILED: ${1##*/} ${2:-} ... (full log: $log)"; tail -30 "$log"; return 1; }
+  "$@" > "$log" 2>&1 || { say "FAILED: ${*:1:3} ... (full log: $log)"; tail -30 "$log"; return 1; }
 }
 
 if [ ! -x "$venv/bin/python" ]; then
