@@ -3,7 +3,7 @@
 #   1. .venv (python3 -m venv, without pip: pip comes pinned from requirements.txt) on first use;
 #   2. the installer: uv, pinned in requirements.txt, put into the venv by the system python's pip.
 #      If that fails (or LINGP_INSTALLER=pip), the venv gets pip from ensurepip and pip installs
-#      everything instead: same pins, about half a minute slower;
+#      everything instead: the same pins, more slowly (README);
 #   3. the pinned Python dependencies of requirements.txt (ROS 2 Jazzy wheels included);
 #   4. the interface package msg_defs/ built with CMake (unity build: tools/msg_defs_unity.cmake)
 #      and installed into the venv prefix;
