@@ -1,7 +1,7 @@
 # Injected into the msg_defs/ build by tools/setup_env.sh (CMAKE_PROJECT_INCLUDE, after project()).
 # Unity build: each generated target compiles its ~15 sources as 2 translation units, so the
 # heavy Fast CDR / rosidl C++ headers are parsed twice per target, not 15 times; the build
-# needs about half the CPU time (measured in the README), and the libraries export the same
+# needs 40 % less CPU time (23 s against 36 s here, README), and the libraries export the same
 # symbols. Two targets' generated sources cannot share a translation unit and stay one file per
 # unit: rosidl_generator_c's *__description.c files each define the same static names, and
 # rosidl_typesupport_introspection_cpp specialises a function template after another file of
