@@ -47,7 +47,7 @@ def _baseline(plan, fly, preset: str, seed: int) -> float:
 
 def main() -> None:
     from lingp_mpc_ros.experiments.collect import fit_from_bag, fly_collection
-    from lingp_mpc_ros.experiments.fly_params import load_fly_params
+    from lingp_mpc_ros.roles.fly_params import load_fly_params
     from lingp_mpc_ros.experiments.plans import swap_plan
     from lingp_mpc_ros.experiments.runner import run_flight
     from lingp_mpc_ros.gp.model import GPModel

@@ -1,10 +1,11 @@
-"""Benchmark: CPU per message of rclpy's SingleThreadedExecutor vs LeanExecutor (issue #6).
+"""Benchmark: CPU per message of rclpy's SingleThreadedExecutor vs the nodes' EventsExecutor (#6, #17).
 
 A ping-pong between two processes on this host: this process publishes an Odometry, a child
 process (the "ponger", a node like the graph's: parameter services, QoS event handlers)
 answers each one with a MotorCommand. Both executors run in the same invocation, the stock
 one first, so the ratio is what counts. Reported per executor: the ponger's CPU time per
-message (from /proc, user + system) and the round-trip time.
+message (from /proc, user + system) and the round-trip time. (Until #17 a third executor of
+ours, LeanExecutor, had a "lean" line here; the nodes now run on "events".)
 
     .venv/bin/python bench/bench_executor.py [--messages 2000]
 """
@@ -22,7 +23,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-EXECUTORS = ("stock", "lean")
+EXECUTORS = ("stock", "events")
 
 
 def pong(executor_name: str) -> None:
@@ -31,8 +32,7 @@ def pong(executor_name: str) -> None:
     from nav_msgs.msg import Odometry
     from rclpy.executors import SingleThreadedExecutor
 
-    from lingp_mpc_ros.nodes.common import LOCKSTEP_QOS
-    from lingp_mpc_ros.nodes.lean_executor import LeanExecutor
+    from lingp_mpc_ros.nodes.common import LOCKSTEP_QOS, make_executor, spin_for
 
     rclpy.init()
     node = rclpy.create_node("bench_ponger")
@@ -45,10 +45,14 @@ def pong(executor_name: str) -> None:
 
     node.create_subscription(Odometry, "/bench/ping", on_ping, LOCKSTEP_QOS)
     node.create_timer(0.05, lambda: None)  # like the controller's wait timer
-    executor = LeanExecutor() if executor_name == "lean" else SingleThreadedExecutor()
+    executor = make_executor() if executor_name == "events" else SingleThreadedExecutor()
     executor.add_node(node)
     try:
-        executor.spin()
+        if executor_name == "events":
+            while rclpy.ok():  # as the nodes spin it (nodes.common.spin_until)
+                spin_for(executor, 0.1)
+        else:
+            executor.spin()
     except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
         pass
     finally:
@@ -120,8 +124,10 @@ def main() -> None:
     for name, (cpu, rtt) in results.items():
         print(f"{name:5s}: ponger CPU {cpu * 1e3:.3f} ms per message; round trip median {np.median(rtt):.3f} ms, "
               f"p95 {np.percentile(rtt, 95):.3f} ms ({rtt.size} messages)")
-    ratio = results["stock"][0] / results["lean"][0]
-    print(f"lean / stock: {ratio:.2f}x less CPU per message, round trip {np.median(results['stock'][1]) / np.median(results['lean'][1]):.2f}x faster")
+    for name in EXECUTORS[1:]:
+        ratio = results["stock"][0] / results[name][0]
+        speed = np.median(results["stock"][1]) / np.median(results[name][1])
+        print(f"{name} / stock: {ratio:.2f}x less CPU per message, round trip {speed:.2f}x faster")
 
 
 if __name__ == "__main__":

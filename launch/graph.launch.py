@@ -1,10 +1,10 @@
 """The lingp_mpc_ros node graph for a real ROS 2 install: ``ros2 launch lingp_mpc_ros graph.launch.py``.
 
-The same nodes and parameters as ``lingp demo`` (lingp_mpc_ros/cli/cmd_demo.py), which is
-what runs here, where ``ros2 launch`` is not available: recorder, sim_bridge (lockstep),
-gp_force_estimator, linearizer, one mpc_controller per drone and the mission node, here one
-process per node; ``lingp demo`` runs the bridge, the linearizer and the controllers in one
-``node_container`` process (params/layout.yaml), which is faster on a small machine.
+The graph of ``lingp demo`` (:func:`lingp_mpc_ros.graph.swap_graph`, the one description the
+demo and the node tests start too): recorder, sim_bridge (lockstep), gp_force_estimator,
+linearizer, one mpc_controller per drone and the mission node, here one process per node;
+``lingp demo`` runs the bridge, the linearizer and the controllers in one ``node_container``
+process (params/layout.yaml), which is faster on a small machine.
 Arguments: preset (realistic|paper), seed, dz, bag (output .mcap path).
 """
 
@@ -16,31 +16,24 @@ from launch.actions import DeclareLaunchArgument
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
+from lingp_mpc_ros.roles.fly_params import load_fly_params
+from lingp_mpc_ros.graph import swap_graph
+
 PACKAGE = "lingp_mpc_ros"
 
 
 def generate_launch_description() -> LaunchDescription:
     params = os.path.join(get_package_share_directory(PACKAGE), "params")
-    nodes_yaml = os.path.join(params, "nodes.yaml")
-    preset = LaunchConfiguration("preset")
-    seed = LaunchConfiguration("seed")
-    dz = LaunchConfiguration("dz")
-    bag = LaunchConfiguration("bag")
+    fly = load_fly_params()
+    graph = swap_graph(LaunchConfiguration("bag"), fly.lower_drone, fly.upper_drone, LaunchConfiguration("preset"),
+                       LaunchConfiguration("seed"), LaunchConfiguration("dz"))
+    nodes = [Node(package=PACKAGE, executable=spec.executable, name=spec.executable, namespace=spec.namespace or None,
+                  parameters=[*(os.path.join(params, f) for f in spec.param_files), dict(spec.params)])
+             for spec in graph.values()]
     return LaunchDescription([
         DeclareLaunchArgument("preset", default_value="realistic", description="downwash model: realistic | paper"),
         DeclareLaunchArgument("seed", default_value="0"),
         DeclareLaunchArgument("dz", default_value="0.3", description="height difference of the swap [m]"),
         DeclareLaunchArgument("bag", default_value="run.mcap", description="recorder output"),
-        Node(package=PACKAGE, executable="recorder", name="recorder",
-             parameters=[{"output": bag, "use_sim_time": True}]),
-        Node(package=PACKAGE, executable="sim_bridge", name="sim_bridge",
-             parameters=[os.path.join(params, "bridge.yaml"),
-                         {"downwash_preset": preset, "seed": seed, "lockstep_drones": ["cf1", "cf2"]}]),
-        Node(package=PACKAGE, executable="gp_force_estimator", name="gp_force_estimator", parameters=[nodes_yaml]),
-        Node(package=PACKAGE, executable="linearizer", name="linearizer", parameters=[nodes_yaml]),
-        Node(package=PACKAGE, executable="mpc_controller", name="mpc_controller", namespace="cf1",
-             parameters=[nodes_yaml, {"drone": "cf1", "neighbour": "cf2"}]),
-        Node(package=PACKAGE, executable="mpc_controller", name="mpc_controller", namespace="cf2",
-             parameters=[nodes_yaml, {"drone": "cf2", "neighbour": "", "controller": "pid"}]),
-        Node(package=PACKAGE, executable="mission", name="mission", parameters=[nodes_yaml, {"dz_m": dz}]),
+        *nodes,
     ])

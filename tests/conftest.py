@@ -16,6 +16,15 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 REAL_DATA = REPO_ROOT.parent / "shared" / "data" / "real"
 
 
+def pytest_collection_modifyitems(items) -> None:
+    # `node` marks every test that starts ROS 2 processes, so `pytest -m "not node"` is the fast
+    # loop: all that use the ros_graph fixture, and the modules that start them directly
+    # (their own `pytestmark = pytest.mark.node`).
+    for item in items:
+        if "ros_graph" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.node)
+
+
 @pytest.fixture
 def ros_graph(tmp_path):
     """Node processes plus an in-test probe node on a private DDS domain; all stopped at the end."""

@@ -10,12 +10,17 @@ Usage in a test::
 
 Every process gets the same ``ROS_DOMAIN_ID`` (unique per test) and
 ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``, so tests cannot see each other or the network.
+Domains come from ``LINGP_TEST_DOMAINS`` ("lo-hi", default 1-100) and are claimed with a lock
+file that no other live test process on this host holds (:func:`next_domain_id`): two test runs
+on one host never share a domain.
 """
 
 from __future__ import annotations
 
+import fcntl
 import itertools
 import os
+import tempfile
 import signal
 import subprocess
 import sys
@@ -26,10 +31,55 @@ from typing import Callable, Sequence
 VENV_BIN = Path(sys.executable).parent
 _domain_counter = itertools.count()
 
+#: Environment variable with the domain ids the tests may use, "lo-hi" (inclusive).
+DOMAINS_ENV = "LINGP_TEST_DOMAINS"
+DEFAULT_DOMAINS = "1-100"
+#: One lock file per domain id; a process holds the locks of the domains it uses (flock: the
+#: kernel drops them when the process dies, so a crashed run frees its domains).
+DOMAIN_LOCK_DIR = Path(tempfile.gettempdir()) / "lingp_mpc_ros_test_domains"
+_held_domains: dict[int, object] = {}
+
+
+def domain_range() -> range:
+    """The domain ids of ``LINGP_TEST_DOMAINS`` (ROS 2 allows 0-101 on Linux)."""
+    text = os.environ.get(DOMAINS_ENV, DEFAULT_DOMAINS)
+    try:
+        lo, hi = (int(v) for v in text.split("-"))
+    except ValueError:
+        raise ValueError(f"{DOMAINS_ENV}={text!r}: expected 'lo-hi', e.g. '1-100'") from None
+    if not 0 <= lo <= hi <= 101:
+        raise ValueError(f"{DOMAINS_ENV}={text!r}: expected 0 <= lo <= hi <= 101 (ROS 2 domain ids)")
+    return range(lo, hi + 1)
+
 
 def next_domain_id() -> int:
-    """A domain id in 1..100, distinct for consecutive tests of one pytest process."""
-    return 1 + (os.getpid() * 7 + next(_domain_counter)) % 100
+    """A domain id of :func:`domain_range` that no live test process holds, now held by this one
+    until :func:`release_domain_id`; consecutive calls start their search at different ids, so
+    a test does not inherit the domain the one before it used."""
+    domains = domain_range()
+    DOMAIN_LOCK_DIR.mkdir(exist_ok=True)
+    start = os.getpid() * 7 + next(_domain_counter)
+    for k in range(len(domains)):
+        domain = domains[(start + k) % len(domains)]
+        if domain in _held_domains:
+            continue
+        lock = (DOMAIN_LOCK_DIR / f"{domain}.lock").open("w")
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            lock.close()  # another live run is on it
+            continue
+        _held_domains[domain] = lock
+        return domain
+    raise RuntimeError(f"every domain of {DOMAINS_ENV}={os.environ.get(DOMAINS_ENV, DEFAULT_DOMAINS)!r} is held by "
+                       "live test processes; widen the range or wait")
+
+
+def release_domain_id(domain: int) -> None:
+    """Let other test processes use ``domain`` again."""
+    lock = _held_domains.pop(domain, None)
+    if lock is not None:
+        lock.close()
 
 
 def ros_env(domain_id: int) -> dict[str, str]:
@@ -219,3 +269,4 @@ class RosGraph:
         if self._probe is not None:
             self._probe.close()
         clean_stale_shm(self.started_s)
+        release_domain_id(self.domain_id)

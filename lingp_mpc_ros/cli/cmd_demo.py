@@ -1,8 +1,9 @@
 """``lingp demo``: the whole ROS graph as separate processes, a mission, and its report.
 
-Graph: ``recorder`` (everything to ``runs/<timestamp>/run.mcap``), ``sim_bridge``
-(lockstep), ``gp_force_estimator``, ``linearizer``, one ``mpc_controller`` per drone (the
-lower drone LinMPC, the upper one the onboard PID on its setpoints) and ``mission``, which
+Graph (:func:`lingp_mpc_ros.graph.swap_graph`): ``recorder`` (everything to
+``runs/<timestamp>/run.mcap``), ``sim_bridge`` (lockstep), ``gp_force_estimator``,
+``linearizer``, one ``mpc_controller`` per drone (the lower drone LinMPC, the upper one the
+onboard PID on its setpoints) and ``mission``, which
 flies a data-collection phase, has the GP fitted, then the swap at ``--dz`` without and
 with the GP. The bridge, the linearizer and the controllers share one process as
 params/layout.yaml says (``containers: {}`` there: one process per node). Prints the
@@ -31,37 +32,28 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from lingp_mpc_ros.experiments.fly_params import load_fly_params
+    from lingp_mpc_ros.roles.fly_params import load_fly_params
     from lingp_mpc_ros.experiments.graph_report import phase_reports, plot_z_tracking, summary_table
-    from lingp_mpc_ros.launcher import Launcher, group_into_processes, process_layout, ros_args
+    from lingp_mpc_ros.graph import process_args, swap_graph
+    from lingp_mpc_ros.launcher import Launcher, group_into_processes, process_layout
     from lingp_mpc_ros.params import params_dir
 
     fly = load_fly_params()
     lower, upper = fly.lower_drone, fly.upper_drone
     run_dir = Path(args.out) / datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
     bag = run_dir / "run.mcap"
-    nodes_yaml = params_dir() / "nodes.yaml"
     env = {}
     if "ROS_DOMAIN_ID" not in os.environ:
         env["ROS_DOMAIN_ID"] = str(1 + os.getpid() % 100)  # keep concurrent demos apart
     started = time.monotonic()
     print(f"lingp demo: run folder {run_dir} (logs in {run_dir / 'logs'})", flush=True)
-    nodes = {
-        "recorder": ("recorder", ros_args(params={"output": str(bag), "use_sim_time": True})),
-        "sim_bridge": ("sim_bridge", ros_args([params_dir() / "bridge.yaml"], {
-            "mode": "lockstep", "downwash_preset": args.preset, "seed": args.seed, "lockstep_drones": [lower, upper]})),
-        "gp_force_estimator": ("gp_force_estimator", ros_args([nodes_yaml])),
-        "linearizer": ("linearizer", ros_args([nodes_yaml])),
-        "lower_controller": ("mpc_controller", ros_args([nodes_yaml], {"drone": lower, "neighbour": upper},
-                                                        namespace=f"/{lower}")),
-        "upper_controller": ("mpc_controller", ros_args([nodes_yaml], {"drone": upper, "neighbour": "", "controller": "pid"},
-                                                        namespace=f"/{upper}")),
-    }
+    nodes = process_args(swap_graph(str(bag), lower, upper, args.preset, args.seed, args.dz), params_dir())
+    mission_exe, mission_args = nodes.pop("mission")
     with Launcher(run_dir / "logs", env) as launch:
         # params/layout.yaml: the lockstep's nodes share one process by default.
         for name, (exe, node_args) in group_into_processes(nodes, process_layout()).items():
             launch.start(name, exe, *node_args)
-        mission = launch.start("mission", "mission", *ros_args([nodes_yaml], {"dz_m": args.dz}))
+        mission = launch.start("mission", mission_exe, *mission_args)
         code = launch.wait(mission, args.timeout)
         if code != 0:
             raise LingpError(f"the mission failed (exit code {code}); see {mission.log_path}")

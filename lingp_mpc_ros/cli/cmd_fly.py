@@ -18,7 +18,7 @@ _ORDER = ("rms_z_error_m", "max_abs_z_error_m", "mean_pos_error_m", "step_time_m
 def _run(args) -> int:
     from pathlib import Path
 
-    from lingp_mpc_ros.experiments.fly_params import load_fly_params
+    from lingp_mpc_ros.roles.fly_params import load_fly_params
     from lingp_mpc_ros.experiments.plans import swap_plan
     from lingp_mpc_ros.experiments.runner import run_flight
     from lingp_mpc_ros.gp.model import GPModel

@@ -1,11 +1,10 @@
-"""Experiment wiring and the per-role cores shared with the rclpy nodes (no rclpy here).
+"""Experiment drivers on top of the per-role cores (:mod:`lingp_mpc_ros.roles`); no rclpy here.
 
-- :mod:`.fly_params`: params/fly.yaml (loop timing, drone roles, core parameters).
-- :mod:`.drone_controller`: one drone's LinMPC(-LinGP) with LinGP freshness and state checks.
-- :mod:`.linearizer`: latest GP model + poses -> LinGP per drone at 10 Hz of sim time.
-- :mod:`.force_estimator`: online force samples from odometry, commands and poses; refit.
-- :mod:`.plans`: the swap and the collection sweeps as reference tracks.
+- :mod:`.plans`, :mod:`.mission`: the swap and the collection sweeps as reference tracks; phases on sim time.
 - :mod:`.runner`: the in-process closed loop with the simulator (imports sim_bridge lazily).
 - :mod:`.metrics`: tracking, timing and safety metrics.
 - :mod:`.collect`: the collection flight and the GP fit from its bag.
+- :mod:`.episodes`: the BO's pass-through episodes (in process and over the graph).
+- :mod:`.table`, :mod:`.table_params`, :mod:`.table_plots`: the paper's Table I.
+- :mod:`.graph_report`: the report of a flight over the graph (``lingp demo``).
 """

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Optional
 
-from lingp_mpc_ros.experiments.fly_params import FlyParams, load_fly_params
+from lingp_mpc_ros.roles.fly_params import FlyParams, load_fly_params
 from lingp_mpc_ros.experiments.plans import collect_plan
 from lingp_mpc_ros.experiments.runner import FlightResult, run_flight
 from lingp_mpc_ros.planning import PlannerParams, load_planner_params

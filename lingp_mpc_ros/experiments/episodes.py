@@ -5,7 +5,7 @@
   (:func:`~lingp_mpc_ros.planning.plan_pass_through`) plans both drones through x*, the
   current LinMPC-LinGP (nominal LinMPC while there is no force model) flies it, and the
   flight's own messages go through the force estimator's sample path
-  (:class:`~lingp_mpc_ros.experiments.force_estimator.ForceEstimatorCore`, the same code the
+  (:class:`~lingp_mpc_ros.roles.force_estimator.ForceEstimatorCore`, the same code the
   ``gp_force_estimator`` node runs), so the GP only ever sees measured forces.
 - :class:`SwapEvaluation` is ``evaluate(force_model) -> float``: the swap's RMS z error with
   that model (the curve of ``bo_curve.png``).
@@ -27,8 +27,8 @@ import numpy as np
 from lingp_mpc_ros.bo.episode import EpisodeOutcome
 from lingp_mpc_ros.control import MpcParams, load_mpc_params
 from lingp_mpc_ros.errors import DataError, ParameterError
-from lingp_mpc_ros.experiments.fly_params import FlyParams, load_fly_params
-from lingp_mpc_ros.experiments.force_estimator import ForceEstimatorCore
+from lingp_mpc_ros.roles.fly_params import FlyParams, load_fly_params
+from lingp_mpc_ros.roles.force_estimator import ForceEstimatorCore
 from lingp_mpc_ros.experiments.plans import FlightPlan, swap_plan
 from lingp_mpc_ros.experiments.runner import FlightResult, run_flight
 from lingp_mpc_ros.flightdata.config import FlightDataParams, load_flightdata_params

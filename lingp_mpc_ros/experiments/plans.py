@@ -6,7 +6,7 @@ import dataclasses
 
 import numpy as np
 
-from lingp_mpc_ros.experiments.fly_params import CollectParams
+from lingp_mpc_ros.roles.fly_params import CollectParams
 from lingp_mpc_ros.interfaces.reference_msgs import ReferenceTrack
 from lingp_mpc_ros.planning import MinJerkSegment, PiecewiseTrajectory, PlannerParams, plan_swap
 

@@ -29,11 +29,11 @@ import numpy as np
 from lingp_mpc_ros.bag import BagWriter
 from lingp_mpc_ros.control import LinMpcController, MpcParams, load_mpc_params
 from lingp_mpc_ros.errors import ParameterError
-from lingp_mpc_ros.experiments.drone_controller import DroneController
+from lingp_mpc_ros.roles.drone_controller import DroneController
 from lingp_mpc_ros.control.nmpc_params import NmpcParams
-from lingp_mpc_ros.experiments.fly_params import FlyParams, load_fly_params
-from lingp_mpc_ros.experiments.force_estimator import ForceEstimatorCore
-from lingp_mpc_ros.experiments.linearizer import LinearizerCore
+from lingp_mpc_ros.roles.fly_params import FlyParams, load_fly_params
+from lingp_mpc_ros.roles.force_estimator import ForceEstimatorCore
+from lingp_mpc_ros.roles.linearizer import LinearizerCore
 from lingp_mpc_ros.experiments.metrics import FlightLog, FlightMetrics, compute_metrics
 from lingp_mpc_ros.experiments.plans import FlightPlan
 from lingp_mpc_ros.gp.model import GPModel

@@ -41,7 +41,7 @@ import numpy as np
 
 from lingp_mpc_ros.bo import BoParams, BoResult, BoSupervisor, load_bo_params, run_episodes
 from lingp_mpc_ros.experiments.episodes import PassThroughEpisode, SwapEvaluation
-from lingp_mpc_ros.experiments.fly_params import FlyParams, load_fly_params
+from lingp_mpc_ros.roles.fly_params import FlyParams, load_fly_params
 from lingp_mpc_ros.experiments.plans import swap_plan
 from lingp_mpc_ros.experiments.runner import FlightResult, run_flight
 from lingp_mpc_ros.experiments.table_params import TableParams

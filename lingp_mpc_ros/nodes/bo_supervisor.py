@@ -34,7 +34,6 @@ import numpy as np
 from lingp_mpc_msgs.msg import EpisodeRequest, EpisodeResult, ForceSample
 from lingp_mpc_msgs.msg import GPModel as GPModelMsg
 from lingp_mpc_msgs.srv import RunEpisode
-from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
@@ -88,12 +87,13 @@ class BoSupervisorNode(Node):
         self._lock = threading.Lock()  # guards _samples
         self._samples: list[tuple[str, np.ndarray, float]] = []
         self._stop = threading.Event()
-        group = ReentrantCallbackGroup()
         self._request_pub = self.create_publisher(EpisodeRequest, "/bo/request", RELIABLE_HISTORY_QOS)
         self._result_pub = self.create_publisher(EpisodeResult, "/bo/result", RELIABLE_HISTORY_QOS)
         self._model_pub = self.create_publisher(GPModelMsg, model_topic, LATCHED_QOS) if model_topic else None
-        self.create_subscription(ForceSample, samples_topic, self._on_sample, RELIABLE_HISTORY_QOS, callback_group=group)
-        self._client = self.create_client(RunEpisode, self.service_name, callback_group=group)
+        self.create_subscription(ForceSample, samples_topic, self._on_sample, RELIABLE_HISTORY_QOS)
+        # The episodes run on a worker thread that waits for the client's answers; the answers and
+        # the samples arrive through this node's callbacks on the main thread (nodes.common).
+        self._client = self.create_client(RunEpisode, self.service_name)
         self._worker = threading.Thread(target=self._run, daemon=True, name="bo-episodes")
         self._worker.start()
 
@@ -181,7 +181,7 @@ class BoSupervisorNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node(BoSupervisorNode, args, threads=3)
+    return run_node(BoSupervisorNode, args)
 
 
 if __name__ == "__main__":

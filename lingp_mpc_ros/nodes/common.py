@@ -1,26 +1,37 @@
-"""What every node of this package shares: start-up, shutdown, message-type lookup, QoS."""
+"""What every node of this package shares: start-up, the run loop, shutdown, message-type lookup, QoS.
+
+One concurrency model for every node: a process's nodes are spun by one rclpy
+``EventsExecutor`` (:func:`make_executor`) on the main thread, so their callbacks never run
+concurrently and need no locks among themselves. Work that must wait for data while the data
+callbacks go on (a GP fit, a BO episode flown through the graph, a service client waiting for
+its answer) runs on a thread of its own: a service callback that blocks is served by a helper
+node with its own executor thread (:class:`ServiceThread`); a long job is a worker thread that
+waits with :func:`wait_until`. Nothing runs on rclpy's multi-threaded executor.
+"""
 
 from __future__ import annotations
 
 import contextlib
 import dataclasses
 import importlib
-import math
 import os
 import signal
 import sys
+import threading
 import time
-from typing import Callable, Iterator, Sequence
+from typing import Callable, Iterator, Optional, Sequence
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import Executor, ExternalShutdownException, MultiThreadedExecutor
+from rclpy.context import Context
+from rclpy.executors import Executor, ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 
 from lingp_mpc_ros.errors import LingpError, ParameterError
-from lingp_mpc_ros.nodes.lean_executor import LeanExecutor
 
 
 #: Topics every node has; not data of the experiment (not replayed, not awaited in the recorder).
@@ -194,11 +205,32 @@ class StopOnSignals:
             signal.signal(sig, handler)
 
 
+def make_executor(context: Optional[Context] = None) -> Executor:
+    """The executor of every node: rclpy's C++ ``EventsExecutor``.
+
+    It dispatches each DDS event as it arrives instead of rebuilding a wait set per callback
+    (bench/bench_executor.py: ~2.7x less CPU per message than rclpy's SingleThreadedExecutor).
+    Spin it only through :func:`spin_for` (bounded slices): in rclpy 7.1.6 its ``spin()`` never
+    releases the GIL, so no other thread runs and no Python signal handler is called, and a
+    process that spins it that way neither answers nor stops. It supports no guard conditions
+    and no coroutine (``async def``) service callbacks; this package uses neither.
+    """
+    return EventsExecutor(context=context)
+
+
+def spin_for(executor: Executor, timeout_s: float) -> None:
+    """Run every callback that is ready, or becomes ready within ``timeout_s`` (s of wall time; 0 =
+    only what is ready now), then return. Raises ``ExternalShutdownException`` when the context
+    was shut down."""
+    # A future that never completes: the executor runs events until the timeout, not one callback.
+    executor.spin_until_future_complete(Future(), timeout_sec=timeout_s)
+
+
 def spin_until(executor: Executor, until: Callable[[], bool], settings: BackgroundSettings = BackgroundSettings(0.0, 0)) -> None:
     """Run ``executor``'s callbacks until ``until()`` or the context shuts down.
 
     ``settings`` of a node off the critical path (:class:`BackgroundSettings`) batch its
-    wake-ups and nice the process; by default every message is handled as it arrives. Waits
+    wake-ups and nice the process; by default every message is handled as it arrives. Slices
     last at most ``STOP_POLL_PERIOD_S``, so ``until()`` is seen that soon.
     """
     if settings.niceness:
@@ -206,18 +238,17 @@ def spin_until(executor: Executor, until: Callable[[], bool], settings: Backgrou
     context = executor.context
     while context.ok() and not until():
         if settings.batch_period_s <= 0.0:
-            executor.spin_once(timeout_sec=STOP_POLL_PERIOD_S)
+            spin_for(executor, STOP_POLL_PERIOD_S)
             continue
         time.sleep(settings.batch_period_s)
-        run_ready_callbacks(executor)
+        spin_for(executor, 0.0)
 
 
 def wait_until(predicate: Callable[[], bool], timeout_s: float, stop: Callable[[], bool] = lambda: False,
                poll_s: float = 0.01) -> bool:
-    """From a thread other than the executor's (a worker, a service's own executor): whether
-    ``predicate()`` came true within ``timeout_s`` of wall time, polled every ``poll_s``;
-    gives up early once ``stop()``. In a coroutine callback use
-    :func:`~lingp_mpc_ros.nodes.lean_executor.poll_until` instead."""
+    """From a thread other than the executor's (a worker, a :class:`ServiceThread` callback):
+    whether ``predicate()`` came true within ``timeout_s`` of wall time, polled every ``poll_s``;
+    gives up early once ``stop()``."""
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline and not stop():
         if predicate():
@@ -226,58 +257,117 @@ def wait_until(predicate: Callable[[], bool], timeout_s: float, stop: Callable[[
     return predicate()
 
 
-def run_ready_callbacks(executor: LeanExecutor, deadline_s: float = math.inf) -> None:
-    """Run callbacks until a wait finds nothing ready (one wait takes one message per subscription)
-    or ``time.monotonic()`` passes ``deadline_s``."""
-    while time.monotonic() < deadline_s:
+class ServiceThread:
+    """Services whose callbacks block, on a helper node spun by an executor thread of its own.
+
+    E.g. ``/gp/refit`` (a fit of seconds) or ``/bo/run_episode`` (an episode flown through the
+    graph): the callback waits with :func:`wait_until` for what the owner's data callbacks
+    collect on the main thread, which go on meanwhile. Shared state between the two threads
+    needs a lock. Create the services on :attr:`node`, then :meth:`start`; :meth:`close` in the
+    owner's ``close()``.
+    """
+
+    def __init__(self, owner: Node, suffix: str) -> None:
+        self.node = rclpy.create_node(f"{owner.get_name()}_{suffix}", namespace=owner.get_namespace(),
+                                      context=owner.context)
+        self._executor = make_executor(owner.context)
+        self._executor.add_node(self.node)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, daemon=True, name=f"{owner.get_name()}-{suffix}")
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def stopping(self) -> bool:
+        """Whether :meth:`close` was called (a waiting callback gives up)."""
+        return self._stop.is_set()
+
+    def _spin(self) -> None:
         try:
-            if not executor.run_ready(timeout_sec=0.0):
-                return
+            while not self._stop.is_set() and self.node.context.ok():
+                spin_for(self._executor, STOP_POLL_PERIOD_S)
         except ExternalShutdownException:
-            return  # SIGINT/SIGTERM shut the context down between two waits
+            pass
+
+    def close(self, timeout_s: float = 5.0) -> None:
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout=timeout_s)
+        self.node.destroy_node()
 
 
-def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None, threads: int = 1,
-             drain_on_stop_s: float = 0.0) -> int:
-    """Create a node, spin it until SIGINT/SIGTERM, then let it finish cleanly (:func:`run_nodes`)."""
-    return run_nodes([make_node], args, threads, drain_on_stop_s)
+def drain(executor: Executor, nodes: Sequence[Node], deadline_s: float) -> None:
+    """Handle what has already been delivered to ``nodes``, until a slice handles nothing or
+    ``time.monotonic()`` passes ``deadline_s``. Progress is what the nodes count in their
+    ``messages_handled`` (nodes without it are given one slice)."""
+    def handled() -> int:
+        return sum(getattr(node, "messages_handled", 0) for node in nodes)
+
+    while time.monotonic() < deadline_s:
+        before = handled()
+        try:
+            spin_for(executor, DRAIN_SLICE_S)
+        except ExternalShutdownException:
+            return  # the context was shut down meanwhile
+        if handled() == before:
+            return
 
 
-def run_nodes(make_nodes: Sequence[Callable[[], Node]], args: Sequence[str] | None = None, threads: int = 1,
+#: Wall time of one slice of :func:`drain` (s): what arrives later than this after the last
+#: message counts as new traffic, not as the backlog.
+DRAIN_SLICE_S = 0.05
+
+
+def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None, drain_on_stop_s: float = 0.0) -> int:
+    """Create a node, spin it until SIGINT/SIGTERM (or it finishes), then close it (:func:`run_nodes`)."""
+    return run_nodes([make_node], args, drain_on_stop_s)
+
+
+#: Exit code of a node with a job (``exit_code``) that a signal stopped before it finished.
+INTERRUPTED_EXIT_CODE = 130
+
+
+def run_nodes(make_nodes: Sequence[Callable[[], Node]], args: Sequence[str] | None = None,
               drain_on_stop_s: float = 0.0) -> int:
     """Create nodes in one process, spin them until SIGINT/SIGTERM, then let them finish cleanly.
 
-    Nodes that hold resources define ``close()``; it runs on every exit path so that,
-    e.g., the recorder always writes its MCAP summary. The nodes are spun by one
-    :class:`~lingp_mpc_ros.nodes.lean_executor.LeanExecutor`; ``threads > 1`` spins rclpy's
-    multi-threaded executor instead (for services that wait on background work); a node with
-    ``background`` settings (:func:`declare_background`, alone in its process) is spun with
-    them. Every node gets the ``cpus`` parameter (:func:`pin_process`). Signals stop the spin
-    between two callbacks (:class:`StopOnSignals`).
+    The one run loop of every executable. The nodes are spun by one :func:`make_executor` on
+    this thread (see the module docstring for the concurrency model). Nodes that hold resources
+    define ``close()``; it runs on every exit path so that, e.g., the recorder always writes its
+    MCAP summary. A node with a job to finish (the mission) has an ``exit_code`` attribute,
+    None while it runs: the loop ends when it is set and returns it (130 when a signal came
+    first). A node with ``background`` settings (:func:`declare_background`, alone in its
+    process) is spun with them. Every node gets the ``cpus`` parameter (:func:`pin_process`).
+    Signals stop the spin between two callbacks (:class:`StopOnSignals`).
 
     ``drain_on_stop_s`` > 0 (the recorder): after the signal the nodes first handle what has
-    already been delivered to them, for up to that long, so a recorder that runs behind the
-    stream still stores everything it was sent.
+    already been delivered to them (:func:`drain`), for up to that long, so a recorder that
+    runs behind the stream still stores everything it was sent.
     """
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     rclpy.init(args=list(sys.argv if args is None else args), signal_handler_options=SignalHandlerOptions.NO)
     nodes: list[Node] = []
     code = 0
+
+    def finished() -> Optional[int]:
+        codes = [n.exit_code for n in nodes if getattr(n, "exit_code", None) is not None]
+        return codes[0] if codes else None
+
     with StopOnSignals() as stop:
         try:
             for make_node in make_nodes:
                 nodes.append(make_node())
             pin_process(*nodes)
-            executor = MultiThreadedExecutor(num_threads=threads) if threads > 1 else LeanExecutor()
+            executor = make_executor()
             for node in nodes:
                 executor.add_node(node)
             background = [n.background for n in nodes if getattr(n, "background", None) is not None]
             if background and len(nodes) > 1:
                 raise LingpError("a node with background settings (callback_batch_period_s, niceness) must run alone in its process")
             with stop.interruptible():
-                spin_until(executor, stop, *background)
+                spin_until(executor, lambda: stop() or finished() is not None, *background)
             if drain_on_stop_s > 0.0:
-                run_ready_callbacks(executor, time.monotonic() + drain_on_stop_s)
+                drain(executor, nodes, time.monotonic() + drain_on_stop_s)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         except LingpError as exc:
@@ -290,4 +380,6 @@ def run_nodes(make_nodes: Sequence[Callable[[], Node]], args: Sequence[str] | No
                     close()
                 node.destroy_node()
             rclpy.try_shutdown()
+    if code == 0 and any(hasattr(n, "exit_code") for n in nodes):
+        code = finished() if finished() is not None else INTERRUPTED_EXIT_CODE
     return code

@@ -1,8 +1,9 @@
 """The ``episode_runner`` node: serves ``/bo/run_episode`` by flying a BO episode through the graph.
 
-Per request (RunEpisode: EpisodeRequest -> EpisodeResult), in a coroutine service callback
-that the node's single-threaded executor resumes between the data callbacks while it waits
-(:func:`poll_until`), so the runner keeps up with the stream as the other nodes do:
+Per request (RunEpisode: EpisodeRequest -> EpisodeResult), in a service callback on a thread
+of its own (:class:`~lingp_mpc_ros.nodes.common.ServiceThread`) that waits while the data
+callbacks go on on the main thread, so the runner keeps up with the stream as the other nodes
+do; one episode at a time (a second request is served after the first):
 
 1. check x* (finite, inside the BO's interaction region, params/bo.yaml ``region``);
    otherwise answer ``success = false`` with a message, without flying;
@@ -17,7 +18,7 @@ that the node's single-threaded executor resumes between the data callbacks whil
 4. publish both drones' ``/cfN/reference`` and wait until sim time (the lower drone's odometry
    stamps) passes the episode's end;
 5. the episode's ``/cfN/odom``, ``/cfN/cmd_motors`` and ``/cfN/pose`` -> a fresh
-   :class:`~lingp_mpc_ros.experiments.ForceEstimatorCore` -> the lower drone's samples, published
+   :class:`~lingp_mpc_ros.roles.force_estimator.ForceEstimatorCore` -> the lower drone's samples, published
    on ``samples_topic`` (ForceSample) BEFORE the answer, as bo_supervisor expects;
 6. answer J (the mean squared z error of the lower drone over the episode's window, as in
    :class:`~lingp_mpc_ros.experiments.episodes.PassThroughEpisode`), RMS and max |z error|
@@ -36,6 +37,7 @@ Parameters: params/nodes.yaml ``/episode_runner``.
 from __future__ import annotations
 
 import math
+import threading
 from typing import Optional
 
 import numpy as np
@@ -45,7 +47,6 @@ from lingp_mpc_msgs.msg import EpisodeResult, ForceSample, LinearizedGP, MotorCo
 from lingp_mpc_msgs.msg import GPModel as GPModelMsg
 from lingp_mpc_msgs.srv import RunEpisode
 from nav_msgs.msg import Odometry
-from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
@@ -60,8 +61,8 @@ from lingp_mpc_ros.experiments.episodes import (
     episode_controller, episode_estimator, in_window, lower_drone_samples, mean_squared_z_error_m2,
     pass_through_plan,
 )
-from lingp_mpc_ros.experiments.fly_params import load_fly_params
-from lingp_mpc_ros.experiments.force_estimator import ForceEstimatorCore
+from lingp_mpc_ros.roles.fly_params import load_fly_params
+from lingp_mpc_ros.roles.force_estimator import ForceEstimatorCore
 from lingp_mpc_ros.experiments.mission import Phase, ScheduledPhase, schedule
 from lingp_mpc_ros.experiments.table_params import load_table_params
 from lingp_mpc_ros.flightdata.config import load_flightdata_params
@@ -71,8 +72,7 @@ from lingp_mpc_ros.interfaces import (
 from lingp_mpc_ros.interfaces.cdr_state import decode_pose_stamped, stamp_of
 from lingp_mpc_ros.interfaces.fields import header
 from lingp_mpc_ros.nodes.bo_supervisor import RELIABLE_HISTORY_QOS
-from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, run_node
-from lingp_mpc_ros.nodes.lean_executor import poll_until
+from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, ServiceThread, run_node, wait_until
 from lingp_mpc_ros.planning import load_planner_params
 
 #: Commands and poses this much sim time (s) before the episode's start and after its end are
@@ -81,7 +81,7 @@ EDGE_MARGIN_S = 0.2
 
 
 class _Recording:
-    """The data of one episode while it is flown (guarded by the node's lock)."""
+    """The data of one episode while it is flown (guarded by the node's ``_lock``)."""
 
     def __init__(self, sched: ScheduledPhase, core: ForceEstimatorCore, lower: str) -> None:
         self.sched = sched
@@ -132,14 +132,15 @@ class EpisodeRunnerNode(Node):
         self.lower, self.upper = self.fly.lower_drone, self.fly.upper_drone
         self.drones = (self.lower, self.upper)
 
-        # One thread runs every callback and the episode's coroutine between them: no locks.
+        # The data callbacks (main thread) write these, the episode (service thread) reads them:
+        # single values, each replaced whole. The recording is shared: under _lock.
+        self._lock = threading.Lock()
         self._positions: dict[str, np.ndarray] = {}
         self._t_s = -1.0                # sim time: the lower drone's latest odometry stamp read
         self._clock_s = -1.0            # sim time: the latest /clock (ahead of _t_s while odometry is queued)
         self._model_version = 0         # latest /gp/model version (0 = none yet)
         self._lingp_version = 0         # model version of the latest VALID /cfN/lingp of the lower drone
         self._recording: Optional[_Recording] = None
-        self._busy = False              # one episode at a time
 
         # The state stream arrives serialized (cdr_state): ~2 us to read instead of ~25 us.
         self.create_subscription(Clock, "/clock", self._on_clock, QoSProfile(depth=1), raw=True)
@@ -154,10 +155,11 @@ class EpisodeRunnerNode(Node):
         self._ref_pubs = {d: self.create_publisher(TrajectoryReference, f"/{d}/reference", LATCHED_QOS)
                           for d in self.drones}
         self._sample_pub = self.create_publisher(ForceSample, samples_topic, RELIABLE_HISTORY_QOS)
-        # Reentrant: the waiting episode holds its group until it returns (rclpy's rule for coroutines).
-        episodes = ReentrantCallbackGroup()
-        self._controller_params = AsyncParameterClient(self, f"/{self.lower}/mpc_controller", callback_group=episodes)
-        self.create_service(RunEpisode, service, self._on_run_episode, callback_group=episodes)
+        # The client's answers arrive on the main thread; the episode waits for them on its own.
+        self._controller_params = AsyncParameterClient(self, f"/{self.lower}/mpc_controller")
+        self._service = ServiceThread(self, "episodes")
+        self._service.node.create_service(RunEpisode, service, self._on_run_episode)
+        self._service.start()
         self.get_logger().info(f"serving {service}: pass-through episodes of {self.lower} (lower) and {self.upper}")
 
     # ----------------------------------------------------------------- data
@@ -175,34 +177,38 @@ class EpisodeRunnerNode(Node):
         self._positions[drone] = p
         if drone == self.lower:
             self._t_s = max(self._t_s, t_s)
-        rec = self._recording
-        if rec is not None and rec.wants(t_s):
-            rec.core.add_odometry(drone, t_s, p, q, v_world)
-            rec.add_position(drone, t_s, p)
+        with self._lock:
+            rec = self._recording
+            if rec is not None and rec.wants(t_s):
+                rec.core.add_odometry(drone, t_s, p, q, v_world)
+                rec.add_position(drone, t_s, p)
 
     def _on_command(self, drone: str, msg: MotorCommand) -> None:
         try:
             t_s, u = motor_command_from_msg(msg)
         except LingpError:
             return
-        rec = self._recording
-        if rec is not None and rec.wants(t_s, EDGE_MARGIN_S):
-            rec.core.add_command(drone, t_s, u)
+        with self._lock:
+            rec = self._recording
+            if rec is not None and rec.wants(t_s, EDGE_MARGIN_S):
+                rec.core.add_command(drone, t_s, u)
 
     def _on_pose(self, drone: str, data: bytes) -> None:
         try:
             pose = decode_pose_stamped(data, f"/{drone}/pose")
         except LingpError:
             return
-        rec = self._recording
-        if rec is not None and rec.wants(pose.t_s, EDGE_MARGIN_S):
-            rec.core.add_pose(drone, pose.t_s, np.array(pose.position_m))
+        with self._lock:
+            rec = self._recording
+            if rec is not None and rec.wants(pose.t_s, EDGE_MARGIN_S):
+                rec.core.add_pose(drone, pose.t_s, np.array(pose.position_m))
 
     def _on_status(self, msg: ControllerStatusMsg) -> None:
         t_s = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        rec = self._recording
-        if rec is not None and rec.wants(t_s) and msg.failsafe == FAILSAFE_HOLD:
-            rec.hold_steps += 1
+        with self._lock:
+            rec = self._recording
+            if rec is not None and rec.wants(t_s) and msg.failsafe == FAILSAFE_HOLD:
+                rec.hold_steps += 1
 
     def _on_model(self, msg: GPModelMsg) -> None:
         self._model_version = max(self._model_version, int(msg.version))
@@ -221,18 +227,26 @@ class EpisodeRunnerNode(Node):
                     f"[{list(self.region.min_m)}, {list(self.region.max_m)}] (m, params/bo.yaml region)")
         return ""
 
-    async def _set_controller(self, controller: str) -> str:
+    def _wait(self, predicate, timeout_s: float) -> bool:
+        """On the service thread: whether ``predicate()`` came true within ``timeout_s`` (wall s)."""
+        return wait_until(predicate, timeout_s, stop=self._service.stopping)
+
+    def _set_recording(self, rec: Optional[_Recording]) -> None:
+        with self._lock:
+            self._recording = rec
+
+    def _set_controller(self, controller: str) -> str:
         """Set the lower drone's controller; "" on success, else why not."""
         node = f"/{self.lower}/mpc_controller"
-        if not await poll_until(self._controller_params.services_are_ready, 5.0):
+        if not self._wait(self._controller_params.services_are_ready, 5.0):
             return f"{node} has no parameter service"
         future = self._controller_params.set_parameters([Parameter("controller", value=controller)])
-        if not await poll_until(future.done, 5.0) or future.result() is None:
+        if not self._wait(future.done, 5.0) or future.result() is None:
             return f"{node}: no answer to setting controller={controller!r}"
         result = future.result().results[0]
         return "" if result.successful else f"{node} refused controller={controller!r}: {result.reason}"
 
-    async def _on_run_episode(self, request: RunEpisode.Request, response: RunEpisode.Response) -> RunEpisode.Response:
+    def _on_run_episode(self, request: RunEpisode.Request, response: RunEpisode.Response) -> RunEpisode.Response:
         ep = request.episode
         result = response.result
         result.episode = ep.episode
@@ -243,17 +257,12 @@ class EpisodeRunnerNode(Node):
         t = ep.target_relative_position_m
         x_star = np.array([t.x, t.y, t.z], dtype=float)
         log = self.get_logger()
-        if self._busy:
-            result.message = "another episode is being flown; one at a time"
-            return response
-        self._busy = True
         try:
-            result.message = self._check_target(x_star) or await self._fly(x_star, result)
+            result.message = self._check_target(x_star) or self._fly(x_star, result)
         except LingpError as exc:
             result.message = f"episode failed: {exc}"
         finally:
-            self._recording = None
-            self._busy = False
+            self._set_recording(None)
         result.success = not result.message
         fill_ros_message(result, {"header": header(max(self._t_s, 0.0), "world")})
         if result.success:
@@ -263,39 +272,39 @@ class EpisodeRunnerNode(Node):
             log.warning(f"episode {ep.episode}: {result.message}")
         return response
 
-    async def _fly(self, x_star: np.ndarray, result: EpisodeResult) -> str:
+    def _fly(self, x_star: np.ndarray, result: EpisodeResult) -> str:
         """Fly one episode and fill ``result``'s measurements; "" on success, else the failure."""
-        if not await poll_until(lambda: self._t_s >= 0 and len(self._positions) == len(self.drones),
-                                self.episode_timeout_s):
+        if not self._wait(lambda: self._t_s >= 0 and len(self._positions) == len(self.drones), self.episode_timeout_s):
             return f"no odometry of {list(self.drones)} within {self.episode_timeout_s} s"
         model_version = self._model_version
         controller = episode_controller(model_version > 0)
-        if model_version > 0 and not await poll_until(lambda: self._lingp_version >= model_version, self.lingp_wait_s):
+        if model_version > 0 and not self._wait(lambda: self._lingp_version >= model_version, self.lingp_wait_s):
             # The controller falls back to nominal MPC on its own while no valid LinGP arrives; say so.
             self.get_logger().warning(f"no valid /{self.lower}/lingp of model version {model_version} within "
                                       f"{self.lingp_wait_s} s; flying anyway")
-        error = await self._set_controller(controller)
+        error = self._set_controller(controller)
         if error:
             return error
         # The episode must start ahead of the sim, from where the drones are: read the odometry
         # up to /clock first (it was up to 3 s of sim time behind under load, and an episode
         # scheduled from it started in the past: the reference jumped ahead along the path).
-        if not await poll_until(lambda: self._t_s >= self._clock_s - 2.0 * self.planner.control_period_s,
-                                self.episode_timeout_s):
+        if not self._wait(lambda: self._t_s >= self._clock_s - 2.0 * self.planner.control_period_s,
+                          self.episode_timeout_s):
             return (f"the odometry read ({self._t_s:.2f} s) did not catch up with /clock ({self._clock_s:.2f} s) "
                     f"within {self.episode_timeout_s} s")
         plan = pass_through_plan(x_star, self.planner, self.fly, self.episode_params)
         core = episode_estimator(self.mpc_params, self.fly, self.flight_params)
         sched = schedule(Phase("pass_through", controller), plan, dict(self._positions),
                          max(self._t_s, self._clock_s) + self.lead_s, self.transition_s, self.planner.control_period_s)
-        rec = self._recording = _Recording(sched, core, self.lower)
+        rec = _Recording(sched, core, self.lower)
+        self._set_recording(rec)
         for d, track in sched.tracks.items():
             self._ref_pubs[d].publish(fill_ros_message(TrajectoryReference(), trajectory_reference_msg(track)))
         # Poses arrive with the mocap latency: wait a little past the end so the last rows have a neighbour pose.
-        if not await poll_until(lambda: self._t_s >= sched.t_end_s + EDGE_MARGIN_S, self.episode_timeout_s):
+        if not self._wait(lambda: self._t_s >= sched.t_end_s + EDGE_MARGIN_S, self.episode_timeout_s):
             return (f"sim time {self._t_s:.2f} s did not reach the episode's end {sched.t_end_s:.2f} s within "
                     f"{self.episode_timeout_s} s")
-        self._recording = None
+        self._set_recording(None)  # no callback touches rec from here on
         return self._measure(rec, result)
 
     def _measure(self, rec: _Recording, result: EpisodeResult) -> str:
@@ -328,6 +337,10 @@ class EpisodeRunnerNode(Node):
         if rec.hold_steps:
             problems.append(f"{self.lower} held its safe command (FAILSAFE_HOLD) in {rec.hold_steps} steps")
         return "; ".join(problems)
+
+
+    def close(self) -> None:
+        self._service.close()
 
 
 def main(args: list[str] | None = None) -> int:

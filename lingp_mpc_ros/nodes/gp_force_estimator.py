@@ -1,7 +1,7 @@
 """The ``gp_force_estimator`` node: interaction-force samples from the live graph, and the GP.
 
 Thin: ``/cfN/odom``, ``/cfN/cmd_motors`` and ``/cfN/pose`` of every drone ->
-:class:`~lingp_mpc_ros.experiments.ForceEstimatorCore` (the in-process core: f_a = m dv/dt
+:class:`~lingp_mpc_ros.roles.force_estimator.ForceEstimatorCore` (the in-process core: f_a = m dv/dt
 - m g - R f_u against d = p_neighbour - p_self) -> ``/gp/model`` (latched, versioned).
 
 Refits run outside the data callbacks, which never wait for a fit: on the ``/gp/refit``
@@ -31,21 +31,21 @@ from lingp_mpc_msgs.msg import GPModel as GPModelMsg
 from lingp_mpc_msgs.msg import MotorCommand
 from lingp_mpc_msgs.srv import RefitModel
 from nav_msgs.msg import Odometry
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from lingp_mpc_ros.control import load_mpc_params
 from lingp_mpc_ros.errors import LingpError, ParameterError
-from lingp_mpc_ros.experiments.fly_params import load_fly_params
-from lingp_mpc_ros.experiments.force_estimator import ForceEstimatorCore
+from lingp_mpc_ros.roles.fly_params import load_fly_params
+from lingp_mpc_ros.roles.force_estimator import ForceEstimatorCore
 from lingp_mpc_ros.flightdata.config import load_flightdata_params
 from lingp_mpc_ros.gp.config import load_gp_config
 from lingp_mpc_ros.gp.model import GPModel
 from lingp_mpc_ros.gp.training import fit_force_model
 from lingp_mpc_ros.interfaces import fill_ros_message, gp_model_msg, motor_command_from_msg, odometry_from_raw
 from lingp_mpc_ros.interfaces.cdr_state import decode_pose_stamped
-from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, declare_background, run_node, wait_until
+from lingp_mpc_ros.nodes.common import (
+    LATCHED_QOS, LOCKSTEP_QOS, ServiceThread, declare_background, run_node, wait_until,
+)
 
 #: Sim time (s) every stream must be read past ``until_s`` before a refit up to it: the samples
 #: at ``until_s`` need the derivative window (savgol_window_s / 2) and the neighbour's next
@@ -80,14 +80,11 @@ class GpForceEstimatorNode(Node):
             self.create_subscription(Odometry, f"/{d}/odom", lambda m, d=d: self._on_odom(d, m), LOCKSTEP_QOS, raw=True)
             self.create_subscription(MotorCommand, f"/{d}/cmd_motors", lambda m, d=d: self._on_command(d, m), LOCKSTEP_QOS)
             self.create_subscription(PoseStamped, f"/{d}/pose", lambda m, d=d: self._on_pose(d, m), LOCKSTEP_QOS, raw=True)
-        # The refit service lives on a helper node with an executor thread of its own: its callback
-        # may run a fit for seconds without holding up the data callbacks, and the data stay on a
-        # single-threaded executor (rclpy's multi-threaded one costs ~2x the CPU per message).
-        self._service_node = rclpy.create_node("gp_force_estimator_refit", context=self.context)
-        self._service_node.create_service(RefitModel, "/gp/refit", self._on_refit)
-        self._service_executor = SingleThreadedExecutor(context=self.context)
-        self._service_executor.add_node(self._service_node)
-        threading.Thread(target=self._service_executor.spin, daemon=True, name="gp-refit-service").start()
+        # The refit may fit for seconds, after waiting for the data: its service runs on a thread
+        # of its own while the data callbacks go on (the package's concurrency model, nodes.common).
+        self._service = ServiceThread(self, "refit")
+        self._service.node.create_service(RefitModel, "/gp/refit", self._on_refit)
+        self._service.start()
         if initial_model:
             self._publish_initial(Path(initial_model))
 
@@ -136,7 +133,7 @@ class GpForceEstimatorNode(Node):
     def _wait_until_read(self, t_s: float) -> str:
         """Wait (up to ``refit_data_wait_s`` of wall time) until every stream seen so far was read
         past ``t_s``; "" then, else the streams that were not."""
-        if wait_until(lambda: self._streams_behind(t_s) == {}, self.refit_data_wait_s):
+        if wait_until(lambda: self._streams_behind(t_s) == {}, self.refit_data_wait_s, stop=self._service.stopping):
             return ""
         return (f"after {self.refit_data_wait_s} s the streams were read only up to "
                 f"{self._streams_behind(t_s) or 'nothing'} (sim s), not {t_s:.3f}")
@@ -175,8 +172,7 @@ class GpForceEstimatorNode(Node):
         return response
 
     def close(self) -> None:
-        self._service_executor.shutdown()
-        self._service_node.destroy_node()
+        self._service.close()
 
     def _publish_initial(self, path: Path) -> None:
         try:

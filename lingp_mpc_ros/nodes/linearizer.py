@@ -1,7 +1,7 @@
 """The ``linearizer`` node: the GP model linearized around the current relative positions, 10 Hz.
 
 Thin: ``/gp/model`` (latched) and every drone's ``/cfN/odom`` ->
-:class:`~lingp_mpc_ros.experiments.LinearizerCore` (the in-process runner's core) ->
+:class:`~lingp_mpc_ros.roles.linearizer.LinearizerCore` (the in-process runner's core) ->
 ``/cfN/lingp`` for each controlled drone.
 
 The schedule is ``rate_hz`` of sim time (params/fly.yaml ``linearizer``): a LinGP for tick
@@ -28,8 +28,8 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 
 from lingp_mpc_ros.errors import LingpError, ParameterError
-from lingp_mpc_ros.experiments.fly_params import load_fly_params
-from lingp_mpc_ros.experiments.linearizer import LinearizerCore
+from lingp_mpc_ros.roles.fly_params import load_fly_params
+from lingp_mpc_ros.roles.linearizer import LinearizerCore
 from lingp_mpc_ros.interfaces import fill_ros_message, gp_model_from_msg, lingp_msg
 from lingp_mpc_ros.interfaces.cdr_state import decode_odometry
 from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, run_node

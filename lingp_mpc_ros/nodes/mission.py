@@ -19,8 +19,8 @@ Parameters: params/nodes.yaml ``/mission``.
 from __future__ import annotations
 
 import json
-import sys
 import time
+from typing import Optional
 
 import numpy as np
 from lingp_mpc_msgs.msg import LinearizedGP, TrajectoryReference
@@ -33,13 +33,13 @@ from rclpy.qos import QoSProfile
 from std_msgs.msg import String
 
 from lingp_mpc_ros.errors import LingpError, ParameterError
-from lingp_mpc_ros.experiments.fly_params import load_fly_params
+from lingp_mpc_ros.roles.fly_params import load_fly_params
 from lingp_mpc_ros.experiments.mission import Phase, schedule
 from lingp_mpc_ros.experiments.plans import collect_plan, swap_plan
 from lingp_mpc_ros.interfaces import fill_ros_message, trajectory_reference_msg
 from lingp_mpc_ros.interfaces.cdr_state import decode_odometry
 from lingp_mpc_ros.nodes.common import (
-    INFRASTRUCTURE_TOPICS, LATCHED_QOS, StopOnSignals, declare_background, pin_process, spin_until,
+    INFRASTRUCTURE_TOPICS, LATCHED_QOS, declare_background, run_node,
 )
 from lingp_mpc_ros.planning import load_planner_params
 
@@ -65,8 +65,8 @@ class MissionNode(Node):
         self.drones = (self.fly.lower_drone, self.fly.upper_drone)
         self.positions: dict[str, np.ndarray] = {}
         self.t_s = -1.0
-        self.done = False
-        self.exit_code = 0
+        self.exit_code: Optional[int] = None  # set when the last phase ended; run_nodes then returns it
+        self._failed = False                  # a step failed (refit): the mission goes on, exits with 1
         self._index = -1
         self._current = None
         self._refit_future = None
@@ -112,7 +112,7 @@ class MissionNode(Node):
             # The planned end, not the instant this node noticed it (that depends on wall-clock timing).
             self._done_pub.publish(String(data=json.dumps({"t_end_s": self._t_end_s, "phases": len(self.phases)})))
             self.get_logger().info(f"mission done at t={self.t_s:.2f} s")
-            self.done = True
+            self.exit_code = 1 if self._failed else 0
             return
         phase = self.phases[self._index]
         sched = schedule(phase, self._plan(phase), self.positions, self.t_s + self.lead_s, self.transition_s,
@@ -150,7 +150,7 @@ class MissionNode(Node):
         return self._recording
 
     def _advance(self) -> None:
-        if self.done or len(self.positions) < len(self.drones) or self.t_s < 0:
+        if self.exit_code is not None or len(self.positions) < len(self.drones) or self.t_s < 0:
             return
         if self._current is None and self._index < 0 and not (self._recorder_ready() and self._lingp_ready):
             return
@@ -161,7 +161,7 @@ class MissionNode(Node):
             self._refit_future = None
             if result is None or not result.success:
                 self.get_logger().error(f"GP refit failed: {getattr(result, 'message', 'no answer')}")
-                self.exit_code = 1
+                self._failed = True
             else:
                 self.get_logger().info(f"GP model version {result.version} from {result.n_samples} samples")
             self._start_next()
@@ -175,7 +175,7 @@ class MissionNode(Node):
         if finished.phase.kind == "collect" and self.refit_after_collect:
             if not self._refit.wait_for_service(timeout_sec=5.0):
                 self.get_logger().error("/gp/refit is not available: going on without a model")
-                self.exit_code = 1
+                self._failed = True
                 self._start_next()
                 return
             # The samples of what was flown so far, the same in every run (the estimator may lag the sim).
@@ -185,32 +185,7 @@ class MissionNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
-    from rclpy.signals import SignalHandlerOptions
-
-    from lingp_mpc_ros.nodes.lean_executor import LeanExecutor
-
-    rclpy.init(args=list(sys.argv if args is None else args), signal_handler_options=SignalHandlerOptions.NO)
-    node = None
-    with StopOnSignals() as stop:
-        try:
-            node = MissionNode()
-            pin_process(node)
-            executor = LeanExecutor()
-            executor.add_node(node)
-            with stop.interruptible():
-                spin_until(executor, lambda: node.done or stop(), node.background)
-            return node.exit_code if node.done else 130
-        except (KeyboardInterrupt, ExternalShutdownException):
-            return 130
-        except LingpError as exc:
-            print(f"mission: error: {exc}", file=sys.stderr)
-            return 2
-        finally:
-            if node is not None:
-                node.destroy_node()
-            rclpy.try_shutdown()
+    return run_node(MissionNode, args)
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 """The ``mpc_controller`` node: one drone's LinMPC(-LinGP) (or PID setpoint) controller.
 
-Thin: ``/cfN/odom`` -> state x -> :class:`~lingp_mpc_ros.experiments.DroneController`
+Thin: ``/cfN/odom`` -> state x -> :class:`~lingp_mpc_ros.roles.drone_controller.DroneController`
 (the same core the in-process runner uses) -> ``/cfN/cmd_motors`` + ``/cfN/status``. With
 ``controller: pid`` it sends the reference as ``/cfN/cmd_position`` setpoints instead, for
 the simulator's onboard PID (the PID baseline).
@@ -28,8 +28,6 @@ may be changed at run time (``ros2 param set``), e.g. by a supervisor between ep
 
 from __future__ import annotations
 
-import math
-import time
 from typing import Optional
 
 import numpy as np
@@ -42,8 +40,9 @@ from rclpy.qos import QoSProfile
 
 from lingp_mpc_ros.control import LinMpcController, load_mpc_params
 from lingp_mpc_ros.errors import LingpError, ParameterError
-from lingp_mpc_ros.experiments.drone_controller import CONTROLLERS, DroneController
-from lingp_mpc_ros.experiments.fly_params import load_fly_params
+from lingp_mpc_ros.roles.drone_controller import CONTROLLERS, DroneController
+from lingp_mpc_ros.roles.fly_params import load_fly_params
+from lingp_mpc_ros.roles.tick_gate import HeldTick, TickGate, TickWaits
 from lingp_mpc_ros.interfaces import (
     FAILSAFE_HOLD, ControllerStatus, fill_ros_message, lingp_from_msg, motor_command_msg, position_setpoint_msg,
     state_from_raw_odometry, status_msg, trajectory_reference_from_msg,
@@ -60,31 +59,22 @@ class MpcControllerNode(Node):
         self.drone = str(self.declare_parameter("drone", "cf1").value)
         self.neighbour = str(self.declare_parameter("neighbour", "cf2").value) or None
         controller = str(self.declare_parameter("controller", "linmpc_lingp").value)
-        self.lingp_wait_s = float(self.declare_parameter("lingp_wait_s", 0.2).value)
-        self.neighbour_wait_s = float(self.declare_parameter("neighbour_wait_s", 0.2).value)
-        self.startup_wait_s = float(self.declare_parameter("startup_wait_s", 5.0).value)
+        waits = TickWaits(float(self.declare_parameter("lingp_wait_s", 0.2).value),
+                          float(self.declare_parameter("neighbour_wait_s", 0.2).value),
+                          float(self.declare_parameter("startup_wait_s", 5.0).value))
         self._check_controller(controller)
-        for name in ("lingp_wait_s", "neighbour_wait_s", "startup_wait_s"):
-            if not getattr(self, name) >= 0.0:
-                raise ParameterError(f"mpc_controller: parameter {name}={getattr(self, name)!r}: expected >= 0 s")
         fly = load_fly_params()
         mpc = LinMpcController(load_mpc_params(), backend=fly.backend)
         self.dt_s = mpc.params.control_period_s
-        self.lingp_period_s = 1.0 / fly.linearizer.rate_hz
+        self.gate = TickGate(self.dt_s, 1.0 / fly.linearizer.rate_hz, waits, self.neighbour)
         self.core = DroneController(self.drone, mpc, controller if controller != "pid" else "linmpc", fly.controller)
         self.controller = controller
         self.reference = None
         self.neighbour_reference = None
         self._neighbour_odoms: list[tuple[float, np.ndarray]] = []
-        self._latest_lingp_t = -math.inf
-        self._latest_neighbour_t = -math.inf
-        self._answered = False
-        self._waiting: Optional[tuple[float, np.ndarray, float]] = None  # (t_s, x, wall deadline)
         self._unanswered: Optional[bytes] = None  # a serialized Odometry
 
-        # Creation order matters: when several messages are ready at once the executor takes
-        # them in this order, so a tick's LinGP and the neighbour's state are seen before
-        # this drone's odometry of the next tick.
+        # The inputs of a tick may arrive in any order: the gate holds the tick until they are there.
         if self.neighbour:
             self.create_subscription(Odometry, f"/{self.neighbour}/odom", self._on_neighbour_odom, LOCKSTEP_QOS, raw=True)
             self.create_subscription(TrajectoryReference, f"/{self.neighbour}/reference", self._on_neighbour_reference, LATCHED_QOS)
@@ -137,7 +127,7 @@ class MpcControllerNode(Node):
         except LingpError as exc:
             self.get_logger().error(f"{self.drone}: rejected a malformed reference of {self.neighbour} ({exc})")
             return
-        self._control_if_inputs_arrived()
+        self._answer(self.gate.note_neighbour_reference(self._uses_lingp))
 
     def _on_neighbour_odom(self, data: bytes) -> None:
         try:
@@ -146,8 +136,7 @@ class MpcControllerNode(Node):
             return  # a broken neighbour state is simply not used; the prediction goes stale
         self._neighbour_odoms.append((t_s, x[0:3]))
         del self._neighbour_odoms[:-4]
-        self._latest_neighbour_t = max(self._latest_neighbour_t, t_s)
-        self._control_if_inputs_arrived()
+        self._answer(self.gate.note_neighbour_odometry(t_s, self._uses_lingp))
 
     def _on_lingp(self, msg: LinearizedGP) -> None:
         try:
@@ -156,8 +145,7 @@ class MpcControllerNode(Node):
             self.get_logger().warning(f"{self.drone}: rejected a malformed LinGP ({exc})", throttle_duration_sec=1.0)
             return
         self.core.set_lingp(lingp)
-        self._latest_lingp_t = max(self._latest_lingp_t, lingp.t_s)
-        self._control_if_inputs_arrived()
+        self._answer(self.gate.note_lingp(lingp.t_s, self._uses_lingp))
 
     def _on_odom(self, data: bytes) -> None:
         if self.reference is None:
@@ -173,56 +161,38 @@ class MpcControllerNode(Node):
                 return  # no stamp, no tick to answer: the bridge's lockstep timeout steps on
             x = np.full(12, np.nan)
             self.get_logger().error(f"{self.drone}: bad odometry at t={t_s:.3f} s ({exc}): holding", throttle_duration_sec=1.0)
-        if self._waiting is not None:
-            self._end_wait("the next odometry came first")  # every tick gets its answer, in order
-        usable = bool(np.all(np.isfinite(x)))
-        waits = [w for what, w in self._missing_inputs(t_s)] if usable else []  # a bad state holds at once
-        if waits:
-            self._waiting = (t_s, x, time.monotonic() + max(waits))
+        held = self.gate.take_held()
+        if held is not None:
+            self._end_wait(held, "the next odometry came first")  # every tick gets its answer, in order
+        usable = bool(np.all(np.isfinite(x)))  # a bad state holds (the safe command) at once
+        if usable and self.gate.hold(t_s, x, self._uses_lingp):
             return
         self._control(t_s, x)
 
-    def _missing_inputs(self, t_s: float) -> list[tuple[str, float]]:
-        """The inputs of the tick at ``t_s`` that have not arrived yet, with their wait limits (s)."""
-        missing = []
-        if not self._answered:
-            # The first answer: the latched inputs may still be on their way (discovery between
-            # the processes is gradual), and a run must not start differently because of that.
-            if self.controller == "linmpc_lingp" and self._latest_lingp_t == -math.inf:
-                missing.append(("first LinGP", self.startup_wait_s))
-            if self.neighbour and self.neighbour_reference is None:
-                missing.append((f"reference of {self.neighbour}", self.startup_wait_s))
-        on_lingp_tick = abs(t_s / self.lingp_period_s - round(t_s / self.lingp_period_s)) < 1e-6
-        if self.controller == "linmpc_lingp" and on_lingp_tick and self._latest_lingp_t < t_s - 1e-9 and self.lingp_wait_s > 0:
-            missing.append(("LinGP", self.lingp_wait_s))
-        previous_tick_s = t_s - self.dt_s
-        if (self.neighbour and self.neighbour_wait_s > 0 and previous_tick_s >= -1e-9
-                and self._latest_neighbour_t < previous_tick_s - 1e-9):
-            missing.append((f"odometry of {self.neighbour}", self.neighbour_wait_s))
-        return missing
+    @property
+    def _uses_lingp(self) -> bool:
+        return self.controller == "linmpc_lingp"
 
-    def _control_if_inputs_arrived(self) -> None:
-        if self._waiting is not None and not self._missing_inputs(self._waiting[0]):
-            t_s, x, _ = self._waiting
-            self._waiting = None
-            self._control(t_s, x)
+    def _answer(self, held: Optional[HeldTick]) -> None:
+        """Answer a tick the gate released (its inputs arrived)."""
+        if held is not None:
+            self._control(held.t_s, held.payload)
 
     def _check_wait(self) -> None:
-        if self._waiting is not None and time.monotonic() >= self._waiting[2]:
-            self._end_wait("time is up")
+        held = self.gate.expire()
+        if held is not None:
+            self._end_wait(held, "time is up")
 
-    def _end_wait(self, why: str) -> None:
-        t_s, x, _ = self._waiting
-        self._waiting = None
-        missing = " and ".join(what for what, _ in self._missing_inputs(t_s))
-        self.get_logger().warning(f"{self.drone}: no {missing} for t={t_s:.2f} s ({why}); going on with the last one",
+    def _end_wait(self, held: HeldTick, why: str) -> None:
+        missing = " and ".join(what for what, _ in self.gate.missing(held.t_s, self._uses_lingp)) or "input"
+        self.get_logger().warning(f"{self.drone}: no {missing} for t={held.t_s:.2f} s ({why}); going on with the last one",
                                   throttle_duration_sec=1.0)
-        self._control(t_s, x)
+        self._control(held.t_s, held.payload)
 
     # --------------------------------------------------------------- control
     def _control(self, t_s: float, x: np.ndarray) -> None:
         """Answer the tick at ``t_s`` (s) for the state ``x`` (12,) (NaN when the odometry was bad)."""
-        self._answered = True
+        self.gate.mark_answered()
         for t_nb, p_nb in reversed(self._neighbour_odoms):
             if t_nb <= t_s - self.dt_s + 1e-9:
                 self.core.set_neighbour_pose(self.neighbour, t_nb, p_nb)

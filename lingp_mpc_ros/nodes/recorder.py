@@ -55,6 +55,7 @@ class Recorder(Node):
                 raise ParameterError(f"recorder: parameter {name}={value!r}: expected a positive number of seconds")
         self._bag = BagWriter(output)
         self._recorded: dict[str, object] = {}
+        self.messages_handled = 0  # what nodes.common.drain watches on stop
         self._wall_start = time.monotonic()
         self.get_logger().info(f"recording every topic to {self._bag.path}")
         self._discover()
@@ -87,6 +88,7 @@ class Recorder(Node):
         # log time: the node's clock (sim time under use_sim_time); publish time: the
         # publisher's own wall-clock stamp, free of this process's scheduling delays.
         self._bag.write(topic, type_name, data, self.get_clock().now().nanoseconds, info.get("source_timestamp"))
+        self.messages_handled += 1
 
     def close(self) -> None:
         self._bag.close()

@@ -7,7 +7,7 @@ import json
 import numpy as np
 
 from lingp_mpc_ros.control import load_mpc_params
-from lingp_mpc_ros.experiments.fly_params import load_fly_params
+from lingp_mpc_ros.roles.fly_params import load_fly_params
 from lingp_mpc_ros.experiments.plans import swap_plan
 from lingp_mpc_ros.experiments.runner import run_flight
 from lingp_mpc_ros.planning import load_planner_params

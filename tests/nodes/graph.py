@@ -1,5 +1,5 @@
-"""Start the whole node graph for a node-level test: bridge, estimator, linearizer, two
-controllers, mission and recorder, on the test's private domain (tests/harness.py)."""
+"""Start the whole node graph for a node-level test: the demo's graph (lingp_mpc_ros.graph) with a
+short swap from a fitted model, on the test's private domain (tests/harness.py)."""
 
 from __future__ import annotations
 
@@ -7,10 +7,11 @@ from pathlib import Path
 
 import yaml
 
-from lingp_mpc_ros.experiments.fly_params import load_fly_params
+from lingp_mpc_ros.roles.fly_params import load_fly_params
 from lingp_mpc_ros.experiments.mission import Phase, schedule
 from lingp_mpc_ros.experiments.plans import FlightPlan, swap_plan
-from lingp_mpc_ros.launcher import group_into_processes, process_layout, process_of, ros_args
+from lingp_mpc_ros.graph import process_args, swap_graph
+from lingp_mpc_ros.launcher import group_into_processes, process_layout, process_of
 from lingp_mpc_ros.params import load_yaml, params_dir
 from lingp_mpc_ros.planning import load_planner_params
 
@@ -46,24 +47,16 @@ def start_graph(ros_graph, tmp_path: Path, model: Path, bag: Path, seed: int = 0
     """All processes of one swap flight with LinMPC-LinGP from a fitted model, grouped as ``layout``
     says (default: params/layout.yaml; ``{}``: one process per node); returns them by process
     name (:func:`~lingp_mpc_ros.launcher.process_of` finds a role's)."""
-    nodes_yaml = params_dir() / "nodes.yaml"
-    nodes = {
-        "recorder": ("recorder", ros_args(params={"output": str(bag), "use_sim_time": True,
-                                                  "exclude": ["/rosout", "/parameter_events"]})),
-        "sim_bridge": ("sim_bridge", ros_args([params_dir() / "bridge.yaml"], {
-            "sim_config": str(swap_start_sim_config(tmp_path)), "hover_start": True, "seed": seed,
-            "downwash_preset": "realistic", "lockstep_drones": [LOWER, UPPER]})),
-        "gp_force_estimator": ("gp_force_estimator", ros_args([nodes_yaml], {"initial_model": str(model)})),
-        "linearizer": ("linearizer", ros_args([nodes_yaml], {"publish_without_model": False})),
-        "lower_controller": ("mpc_controller", ros_args([nodes_yaml], {
-            "drone": LOWER, "neighbour": UPPER, "controller": "linmpc_lingp", "lingp_wait_s": lingp_wait_s},
-            namespace=f"/{LOWER}")),
-        "upper_controller": ("mpc_controller", ros_args([nodes_yaml], {"drone": UPPER, "neighbour": "", "controller": "pid"},
-                                                        namespace=f"/{UPPER}")),
-        "mission": ("mission", ros_args([nodes_yaml], {
-            "phases": ["swap:linmpc_lingp"], "dz_m": DZ_M, "lead_s": LEAD_S, "transition_s": TRANSITION_S,
-            "refit_after_collect": False})),
-    }
+    graph = swap_graph(str(bag), LOWER, UPPER, "realistic", seed, DZ_M, overrides={
+        "recorder": {"exclude": ["/rosout", "/parameter_events"]},
+        "sim_bridge": {"sim_config": str(swap_start_sim_config(tmp_path)), "hover_start": True},
+        "gp_force_estimator": {"initial_model": str(model)},
+        "linearizer": {"publish_without_model": False},
+        "lower_controller": {"controller": "linmpc_lingp", "lingp_wait_s": lingp_wait_s},
+        "mission": {"phases": ["swap:linmpc_lingp"], "lead_s": LEAD_S, "transition_s": TRANSITION_S,
+                    "refit_after_collect": False},
+    })
+    nodes = process_args(graph, params_dir())
     layout = process_layout() if layout is None else layout
     return {name: ros_graph.start(exe, *args) for name, (exe, args) in group_into_processes(nodes, layout).items()}
 

@@ -8,9 +8,13 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from lingp_mpc_ros.bag import bag_info
 from lingp_mpc_ros.launcher import process_layout
 from tests.harness import ros_env, next_domain_id, wait_until
+
+pytestmark = pytest.mark.node  # starts ROS 2 processes (or DDS participants) without ros_graph
 
 
 def _children_alive(pids: list[int]) -> list[int]:

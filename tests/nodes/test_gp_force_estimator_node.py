@@ -16,8 +16,8 @@ from lingp_mpc_msgs.srv import RefitModel
 from nav_msgs.msg import Odometry
 
 from lingp_mpc_ros.control import load_mpc_params
-from lingp_mpc_ros.experiments.fly_params import load_fly_params
-from lingp_mpc_ros.experiments.force_estimator import ForceEstimatorCore
+from lingp_mpc_ros.roles.fly_params import load_fly_params
+from lingp_mpc_ros.roles.force_estimator import ForceEstimatorCore
 from lingp_mpc_ros.flightdata.config import load_flightdata_params
 from lingp_mpc_ros.gp.config import load_gp_config
 from lingp_mpc_ros.interfaces import fill_ros_message, motor_command_msg, odometry_msg, pose_msg

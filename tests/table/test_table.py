@@ -10,7 +10,7 @@ import pytest
 from lingp_mpc_ros.cli import main
 from lingp_mpc_ros.errors import ParameterError
 from lingp_mpc_ros.experiments.episodes import PassThroughEpisode, pass_through_plan
-from lingp_mpc_ros.experiments.fly_params import load_fly_params
+from lingp_mpc_ros.roles.fly_params import load_fly_params
 from lingp_mpc_ros.experiments.table import ROWS
 from lingp_mpc_ros.experiments.table_params import load_table_params, table_params_from_mapping
 from lingp_mpc_ros.planning import load_planner_params

@@ -19,7 +19,7 @@ import numpy as np
 
 from lingp_mpc_ros.control import ControlResult, LinMpcController
 from lingp_mpc_ros.errors import ParameterError
-from lingp_mpc_ros.experiments.fly_params import ControllerParams
+from lingp_mpc_ros.roles.fly_params import ControllerParams
 from lingp_mpc_ros.interfaces.lingp_msgs import StampedLinGP
 from lingp_mpc_ros.interfaces.reference_msgs import ReferenceTrack
 from lingp_mpc_ros.interfaces.status_msgs import (

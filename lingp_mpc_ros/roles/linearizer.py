@@ -13,7 +13,7 @@ from typing import Optional, Sequence
 
 import numpy as np
 
-from lingp_mpc_ros.experiments.fly_params import LinearizerParams
+from lingp_mpc_ros.roles.fly_params import LinearizerParams
 from lingp_mpc_ros.gp.lingp import linearize
 from lingp_mpc_ros.gp.model import FastPredictor, GPModel
 from lingp_mpc_ros.interfaces.lingp_msgs import LinGPTerm, StampedLinGP

@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 
 from lingp_mpc_ros.control import LinMpcController, load_mpc_params
-from lingp_mpc_ros.experiments.drone_controller import DroneController
-from lingp_mpc_ros.experiments.fly_params import ControllerParams, LinearizerParams
-from lingp_mpc_ros.experiments.force_estimator import ForceEstimatorCore
-from lingp_mpc_ros.experiments.linearizer import LinearizerCore
+from lingp_mpc_ros.roles.drone_controller import DroneController
+from lingp_mpc_ros.roles.fly_params import ControllerParams, LinearizerParams
+from lingp_mpc_ros.roles.force_estimator import ForceEstimatorCore
+from lingp_mpc_ros.roles.linearizer import LinearizerCore
 from lingp_mpc_ros.gp.kernels import RationalQuadratic
 from lingp_mpc_ros.gp.lingp import linearize
 from lingp_mpc_ros.gp.model import GPModel
