@@ -14,6 +14,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import importlib
+import inspect
 import os
 import signal
 import sys
@@ -206,16 +207,38 @@ class StopOnSignals:
 
 
 def make_executor(context: Optional[Context] = None) -> Executor:
-    """The executor of every node: rclpy's C++ ``EventsExecutor``.
+    """The executor of a process's nodes: rclpy's C++ ``EventsExecutor``.
 
     It dispatches each DDS event as it arrives instead of rebuilding a wait set per callback
     (bench/bench_executor.py: ~2.7x less CPU per message than rclpy's SingleThreadedExecutor).
     Spin it only through :func:`spin_for` (bounded slices): in rclpy 7.1.6 its ``spin()`` never
     releases the GIL, so no other thread runs and no Python signal handler is called, and a
     process that spins it that way neither answers nor stops. It supports no guard conditions
-    and no coroutine (``async def``) service callbacks; this package uses neither.
+    and no coroutine (``async def``) service callbacks; this package uses neither. A callback
+    that takes the message info must be wrapped in :class:`WithMessageInfo`.
     """
     return EventsExecutor(context=context)
+
+
+class WithMessageInfo:
+    """A subscription callback ``fn(message, info)`` that both of rclpy's executors can call.
+
+    rclpy decides from a callback's signature whether it gets the message info; its
+    SingleThreadedExecutor then calls ``callback(message, info)``, rclpy 7.1.6's EventsExecutor
+    ``callback((message, info))``, one tuple (a two-parameter function fails there with
+    ``SystemError: null argument to internal routine``). This wrapper declares the two
+    parameters and takes either call.
+    """
+
+    __signature__ = inspect.Signature([inspect.Parameter("message", inspect.Parameter.POSITIONAL_ONLY),
+                                       inspect.Parameter("info", inspect.Parameter.POSITIONAL_ONLY)])
+
+    def __init__(self, fn: Callable[[object, dict], None]) -> None:
+        self._fn = fn
+
+    def __call__(self, *args) -> None:
+        message, info = args[0] if len(args) == 1 else args
+        self._fn(message, info)
 
 
 def spin_for(executor: Executor, timeout_s: float) -> None:

@@ -34,7 +34,9 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from lingp_mpc_ros.bag import BagWriter
-from lingp_mpc_ros.nodes.common import declare_background, import_message_type, qos_matching_publishers, run_node
+from lingp_mpc_ros.nodes.common import (
+    WithMessageInfo, declare_background, import_message_type, qos_matching_publishers, run_node,
+)
 from lingp_mpc_ros.errors import ParameterError
 
 
@@ -80,7 +82,7 @@ class Recorder(Node):
                 continue
             self._bag.add_channel(topic, type_name)
             self._recorded[topic] = self.create_subscription(
-                msg_type, topic, partial(self._on_message, topic, type_name), qos_matching_publishers(self, topic), raw=True
+                msg_type, topic, WithMessageInfo(partial(self._on_message, topic, type_name)), qos_matching_publishers(self, topic), raw=True
             )
             self.get_logger().debug(f"recording {topic} [{type_name}]")
 

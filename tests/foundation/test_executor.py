@@ -14,11 +14,12 @@ import time
 
 import pytest
 import rclpy
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Int32
 from std_srvs.srv import SetBool
 
-from lingp_mpc_ros.nodes.common import ServiceThread, drain, make_executor, spin_for, wait_until
+from lingp_mpc_ros.nodes.common import ServiceThread, WithMessageInfo, drain, make_executor, spin_for, wait_until
 from tests.conftest import REPO_ROOT
 from tests.harness import next_domain_id, release_domain_id
 
@@ -160,3 +161,33 @@ def test_a_domain_held_by_another_live_process_is_never_handed_out(monkeypatch):
     assert freed == held_by_child
     for domain in (mine, *freed):
         release_domain_id(domain)
+
+
+@pytest.mark.parametrize("executor_kind", ["events", "stock"])
+def test_a_callback_that_takes_the_message_info_gets_it_through_the_wrapper(context, executor_kind):
+    # The recorder stores each message's source timestamp; both of rclpy's executors must hand
+    # it over. A plain two-parameter function fails on rclpy 7.1.6's EventsExecutor (the reason
+    # for WithMessageInfo): if a newer rclpy calls it right, the first block says so.
+    node = rclpy.create_node(f"ex_info_{executor_kind}", context=context)
+    got: list[tuple[bytes, dict]] = []
+    publisher = node.create_publisher(Int32, "/ex/info", QoSProfile(depth=10))
+    executor = make_executor(context) if executor_kind == "events" else SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    if executor_kind == "events":
+        plain = node.create_subscription(Int32, "/ex/info", lambda data, info: got.append((data, info)),
+                                         QoSProfile(depth=10), raw=True)
+        spin_until(executor, lambda: publisher.get_subscription_count() > 0, "the plain subscription")
+        publisher.publish(Int32(data=6))
+        with pytest.raises(SystemError):
+            spin_until(executor, lambda: bool(got), "the message to the plain callback")
+        node.destroy_subscription(plain)
+    node.create_subscription(Int32, "/ex/info", WithMessageInfo(lambda data, info: got.append((data, info))),
+                             QoSProfile(depth=10), raw=True)
+    spin_until(executor, lambda: publisher.get_subscription_count() > 0, "the subscription")
+    before_ns = time.time_ns()
+    publisher.publish(Int32(data=7))
+    spin_until(executor, lambda: bool(got), "the message")
+    data, info = got[0]
+    assert isinstance(data, bytes) and before_ns <= info["source_timestamp"] <= time.time_ns()
+    executor.shutdown()
+    node.destroy_node()
