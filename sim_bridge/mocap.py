@@ -16,9 +16,10 @@ from typing import NamedTuple
 import numpy as np
 from scipy.special import ndtri
 
+from lingp_mpc_ros.rotation import quaternion_multiply
+
 from sim_bridge.config import MocapParams
 from sim_bridge.noise import NormalBlocks
-from sim_bridge.rotation import quat_multiply
 
 
 class MocapSample(NamedTuple):
@@ -92,7 +93,7 @@ class MocapStream:
         if p.position_std_m > 0:
             pos = pos + p.position_std_m * gauss[:, :3]
         if dq is not None:
-            quat = quat_multiply(dq, quat)
+            quat = quaternion_multiply(dq, quat)
         stamp = step / self.physics_rate_hz
         arrival_step = step + self.latency_steps
         arrival = arrival_step / self.physics_rate_hz

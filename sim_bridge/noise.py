@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim_bridge.rotation import small_rotvec_to_quat
+from lingp_mpc_ros.rotation import small_rotvec_to_quaternion
 
 
 class NormalBlocks:
@@ -43,7 +43,7 @@ class NormalBlocks:
         if self._k >= self._block:
             self._draws = self._rng.standard_normal((self._block,) + self._shape)
             if self._std > 0:
-                self._quats = small_rotvec_to_quat(self._std * self._draws[..., self._cols])
+                self._quats = small_rotvec_to_quaternion(self._std * self._draws[..., self._cols])
             self._k = 0
         k = self._k
         self._k += 1

@@ -6,8 +6,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from lingp_mpc_ros.rotation import quaternion_to_rpy
+
 from sim_bridge.errors import SimBridgeError
-from sim_bridge.rotation import quat_to_rpy
 
 
 class UnknownDroneError(SimBridgeError, KeyError):
@@ -46,7 +47,7 @@ class SwarmState(NamedTuple):
     @property
     def rpy_rad(self) -> np.ndarray:
         """(N, 3) roll, pitch, yaw (rad), ZYX."""
-        return quat_to_rpy(self.quaternion_xyzw)
+        return quaternion_to_rpy(self.quaternion_xyzw)
 
     @property
     def x(self) -> np.ndarray:

@@ -29,6 +29,8 @@ from typing import Callable, Mapping, NamedTuple, Optional
 import numpy as np
 import pybullet as pb
 
+from lingp_mpc_ros.rotation import quaternion_multiply, rpy_to_quaternion
+
 from sim_bridge.commands import CommandEvent, CommandSanitizer, MotorCommand, SetpointCommand
 from sim_bridge.config import GRAVITY_MPS2, SimConfig
 from sim_bridge.downwash import DownwashModel
@@ -38,7 +40,6 @@ from sim_bridge.failsafe import CUT, HOLD, IDLE, LANDING, Failsafe
 from sim_bridge.mocap import MocapSample, MocapStream
 from sim_bridge.onboard_pid import OnboardPid
 from sim_bridge.noise import NormalBlocks
-from sim_bridge.rotation import quat_multiply, rpy_to_quat
 from sim_bridge.rotors import mixer_matrix, motor_lag_gain, rotor_positions_body_m
 from sim_bridge.state import SwarmState, UnknownDroneError
 
@@ -275,7 +276,7 @@ class SwarmSim:
             if cfg.ground_plane:
                 pos[2] = max(pos[2], half[2])
             yaw = float(scenario.start_yaw_rad.get(spec.name, spec.start_yaw_rad))
-            quat = rpy_to_quat(np.array([0.0, 0.0, yaw])).tolist()
+            quat = rpy_to_quaternion(np.array([0.0, 0.0, yaw])).tolist()
             shape = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=list(half), physicsClientId=c)
             bid = pb.createMultiBody(float(self._mass_true[i]), shape, basePosition=pos.tolist(),
                                      baseOrientation=quat, physicsClientId=c)
@@ -361,7 +362,7 @@ class SwarmSim:
         noise, dq = self._est_noise.next()
         quat = truth.quaternion_xyzw
         if dq is not None:
-            quat = quat_multiply(dq, quat)
+            quat = quaternion_multiply(dq, quat)
         return SwarmState(self.names, truth.t_s, truth.position_m + e.position_std_m * noise[:, 0:3], quat,
                           truth.velocity_mps + e.velocity_std_mps * noise[:, 6:9],
                           truth.angular_velocity_body_radps + e.rate_std_radps * noise[:, 9:12])

@@ -26,7 +26,7 @@ from lingp_mpc_ros.flightdata.samples import (
     force_samples,
     interaction_samples,
 )
-from lingp_mpc_ros.flightdata.structure import FlightData, quaternion_to_rotation
+from lingp_mpc_ros.flightdata.structure import FlightData
 from lingp_mpc_ros.flightdata.thrust_models import PwmBatteryPolynomial, first_order_lag, rpm_to_rad_s
 
 __all__ = [
@@ -46,7 +46,6 @@ __all__ = [
     "load_imrclab",
     "load_nanobench",
     "load_neural_swarm",
-    "quaternion_to_rotation",
     "region_masks",
     "register_loader",
     "rpm_to_rad_s",

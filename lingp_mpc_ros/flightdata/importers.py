@@ -25,8 +25,9 @@ import numpy as np
 
 from lingp_mpc_ros.errors import DataError
 from lingp_mpc_ros.flightdata.config import FlightDataParams
-from lingp_mpc_ros.flightdata.structure import FlightData, quaternion_to_rotation
+from lingp_mpc_ros.flightdata.structure import FlightData
 from lingp_mpc_ros.flightdata.thrust_models import first_order_lag, rpm_to_rad_s
+from lingp_mpc_ros.rotation import quaternion_to_matrix
 
 Loader = Callable[[Path, FlightDataParams], "list[FlightData]"]
 _LOADERS: Dict[str, Loader] = {}
@@ -178,5 +179,5 @@ def imu_specific_force_world(flight_quaternion_xyzw: np.ndarray, acc_body_g: np.
     Provided for comparison only: the importers do not use it (see the module docstring).
     """
     from lingp_mpc_ros.flightdata.thrust_models import STANDARD_GRAVITY_MPS2
-    rot = quaternion_to_rotation(flight_quaternion_xyzw)
+    rot = quaternion_to_matrix(flight_quaternion_xyzw)
     return np.einsum("nij,nj->ni", rot, np.asarray(acc_body_g, dtype=float)) * STANDARD_GRAVITY_MPS2

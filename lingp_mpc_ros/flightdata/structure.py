@@ -8,35 +8,7 @@ from typing import Optional
 import numpy as np
 
 from lingp_mpc_ros.errors import DataError
-
-
-def quaternion_to_rotation(quaternion_xyzw: np.ndarray) -> np.ndarray:
-    """Rotation matrices body -> world from unit quaternions.
-
-    Parameters
-    ----------
-    quaternion_xyzw
-        (N, 4) quaternions, scalar last (ROS order). Normalised here.
-
-    Returns
-    -------
-    numpy.ndarray
-        (N, 3, 3); column 2 is the body z axis in the world frame.
-    """
-    q = np.asarray(quaternion_xyzw, dtype=float)
-    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
-    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    rot = np.empty(q.shape[:-1] + (3, 3))
-    rot[..., 0, 0] = 1 - 2 * (y * y + z * z)
-    rot[..., 0, 1] = 2 * (x * y - z * w)
-    rot[..., 0, 2] = 2 * (x * z + y * w)
-    rot[..., 1, 0] = 2 * (x * y + z * w)
-    rot[..., 1, 1] = 1 - 2 * (x * x + z * z)
-    rot[..., 1, 2] = 2 * (y * z - x * w)
-    rot[..., 2, 0] = 2 * (x * z - y * w)
-    rot[..., 2, 1] = 2 * (y * z + x * w)
-    rot[..., 2, 2] = 1 - 2 * (x * x + y * y)
-    return rot
+from lingp_mpc_ros.rotation import quaternion_to_matrix
 
 
 def _as_array(name: str, value, shape_tail: tuple[int, ...], n: Optional[int]) -> np.ndarray:
@@ -132,7 +104,7 @@ class FlightData:
     @property
     def rotation(self) -> np.ndarray:
         """(N, 3, 3) rotation matrices body -> world."""
-        return quaternion_to_rotation(self.quaternion_xyzw)
+        return quaternion_to_matrix(self.quaternion_xyzw)
 
     @classmethod
     def from_rotor_speeds(cls, name: str, t_s, position_m, quaternion_xyzw, velocity_mps,

@@ -15,9 +15,9 @@ from typing import Callable, Mapping, Optional, Sequence
 
 import numpy as np
 
-from lingp_mpc_ros.flightdata.structure import quaternion_to_rotation
 from lingp_mpc_ros.gap.dataset import GapData
 from lingp_mpc_ros.gap.effects import FittedEffect
+from lingp_mpc_ros.rotation import quaternion_to_matrix
 
 MEASUREMENT_EFFECTS = ("mocap_latency",)
 
@@ -41,7 +41,7 @@ class Reference:
 def _instant_data(state, thrust_n: np.ndarray, mass_kg: np.ndarray, ground_z_m: float) -> GapData:
     n = len(state.names)
     pos = np.asarray(state.position_m, dtype=float)
-    rot = quaternion_to_rotation(np.asarray(state.quaternion_xyzw, dtype=float))
+    rot = quaternion_to_matrix(np.asarray(state.quaternion_xyzw, dtype=float))
     d = pos[None, :, :] - pos[:, None, :]
     others = np.array([[j for j in range(n) if j != i] for i in range(n)], dtype=int).reshape(n, n - 1)
     neighbour = d[np.arange(n)[:, None], others] if n > 1 else np.zeros((n, 0, 3))
@@ -77,7 +77,7 @@ def effect_hook(fitted: FittedEffect, thrust_of: Callable[[], np.ndarray], mass_
             thrust = np.asarray(thrust_of(), dtype=float)
             if state["lagged"] is None:
                 state["lagged"] = thrust.copy()
-            out = quaternion_to_rotation(np.asarray(swarm.quaternion_xyzw))[:, :, 2] * \
+            out = quaternion_to_matrix(np.asarray(swarm.quaternion_xyzw))[:, :, 2] * \
                 (gain * (state["lagged"] - thrust))[:, None]
             state["lagged"] = alpha * state["lagged"] + (1.0 - alpha) * thrust
             return out

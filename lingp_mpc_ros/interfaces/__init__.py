@@ -20,7 +20,7 @@ from lingp_mpc_ros.interfaces.lingp_msgs import LinGPTerm, StampedLinGP, lingp_f
 from lingp_mpc_ros.interfaces.reference_msgs import ReferenceTrack, trajectory_reference_from_msg, trajectory_reference_msg
 from lingp_mpc_ros.interfaces.state_msgs import (
     clock_from_msg, clock_msg, odometry_bytes, odometry_from_msg, odometry_from_raw, odometry_from_state, odometry_msg,
-    pose_bytes, pose_from_msg, pose_msg, quaternion_to_rpy, rpy_to_quaternion, state_from_odometry,
+    pose_bytes, pose_from_msg, pose_msg, state_from_odometry,
     state_from_raw_odometry,
 )
 from lingp_mpc_ros.interfaces.status_msgs import (
@@ -34,7 +34,7 @@ __all__ = [
     "drone_of_topic", "drone_topic", "fill_ros_message", "get", "gp_model_dict_from_msg", "gp_model_from_msg",
     "gp_model_msg", "lingp_from_msg", "lingp_msg", "lingp_terms", "motor_command_from_msg", "motor_command_msg",
     "odometry_bytes", "odometry_from_msg", "odometry_from_raw", "odometry_from_state", "odometry_msg", "pose_bytes", "pose_from_msg", "pose_msg",
-    "position_setpoint_from_msg", "position_setpoint_msg", "quaternion_to_rpy", "rpy_to_quaternion",
+    "position_setpoint_from_msg", "position_setpoint_msg",
     "seconds_to_ns", "stamp_from_header", "state_from_odometry", "state_from_raw_odometry", "status_from_msg", "status_msg",
     "trajectory_point", "trajectory_point_from_msg", "trajectory_reference_from_msg", "trajectory_reference_msg",
 ]

@@ -9,7 +9,6 @@ is recovered with v_world = R twist.linear.
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -20,6 +19,7 @@ from lingp_mpc_ros.interfaces.fields import (
     get, header, quaternion, quaternion_from_msg, seconds_to_ns, stamp_from_header, time_from_msg, vector3,
     vector3_from_msg,
 )
+from lingp_mpc_ros.rotation import quaternion_to_rpy, rotate_by_quaternion, rpy_to_quaternion
 
 WORLD_FRAME = "world"
 
@@ -35,27 +35,6 @@ def clock_from_msg(msg: Any) -> float:
     return time_from_msg(get(msg, "clock"))
 
 
-def rpy_to_quaternion(rpy_rad: np.ndarray) -> np.ndarray:
-    """(x, y, z, w) of R = Rz(yaw) Ry(pitch) Rx(roll) (ZYX, body -> world)."""
-    r, p, y = (0.5 * float(a) for a in np.asarray(rpy_rad, dtype=float).reshape(3))
-    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    return np.array([sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy,
-                     cr * cp * sy - sr * sp * cy, cr * cp * cy + sr * sp * sy])
-
-
-def quaternion_to_rpy(q_xyzw: np.ndarray) -> np.ndarray:
-    """Roll, pitch, yaw (rad, ZYX) of a unit quaternion (x, y, z, w); pitch clipped to +-pi/2."""
-    q = np.asarray(q_xyzw, dtype=float).reshape(4)
-    n = np.linalg.norm(q)
-    if not (np.isfinite(n) and n > 1e-9):
-        raise DataError(f"quaternion {q.tolist()}: expected a finite non-zero quaternion (x, y, z, w)")
-    x, y, z, w = q / n
-    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
-    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
-    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return np.array([roll, pitch, yaw])
-
-
 def pose_msg(t_s: float, position_m: np.ndarray, quaternion_xyzw: np.ndarray) -> dict:
     """``geometry_msgs/PoseStamped`` in the world frame (mocap pose of one drone)."""
     return {"header": header(t_s, WORLD_FRAME),
@@ -66,22 +45,6 @@ def pose_from_msg(msg: Any) -> tuple[float, np.ndarray, np.ndarray]:
     """(stamp s, position (3,) m world, quaternion (4,) x y z w) of a PoseStamped."""
     pose = get(msg, "pose")
     return stamp_from_header(msg), vector3_from_msg(get(pose, "position")), quaternion_from_msg(get(pose, "orientation"))
-
-
-def rotate_by_quaternion(q_xyzw, v, inverse: bool = False) -> tuple[float, float, float]:
-    """R(q) v (or R(q)^T v) for one unit quaternion (x, y, z, w), with plain floats.
-
-    Odometry is converted every control period in every node; numpy's per-call overhead on
-    3-vectors would cost more than the arithmetic, hence v' = v + 2 w (u x v) + 2 u x (u x v).
-    """
-    x, y, z, w = (float(c) for c in q_xyzw)
-    n = math.sqrt(x * x + y * y + z * z + w * w)
-    x, y, z, w = x / n, y / n, z / n, w / n
-    if inverse:
-        x, y, z = -x, -y, -z
-    vx, vy, vz = (float(c) for c in v)
-    tx, ty, tz = 2 * (y * vz - z * vy), 2 * (z * vx - x * vz), 2 * (x * vy - y * vx)
-    return (vx + w * tx + y * tz - z * ty, vy + w * ty + z * tx - x * tz, vz + w * tz + x * ty - y * tx)
 
 
 def odometry_msg(t_s: float, drone: str, position_m: np.ndarray, quaternion_xyzw: np.ndarray,

@@ -4,7 +4,7 @@ Pure numpy/scipy; the controller's belief about the vehicle, never the simulator
 """
 
 from lingp_mpc_ros.model.quad_params import QuadrotorParams, load_quadrotor_params
-from lingp_mpc_ros.model.dynamics import NX, NU, rotation_matrix, euler_rate_matrix, state_derivative, rk4_step
+from lingp_mpc_ros.model.dynamics import NX, NU, state_derivative, rk4_step
 from lingp_mpc_ros.model.linearization import HoverLinearization, hover_jacobians, discretize_zoh, DiscreteModel, discretize_hover
 
 __all__ = [
@@ -12,8 +12,6 @@ __all__ = [
     "load_quadrotor_params",
     "NX",
     "NU",
-    "rotation_matrix",
-    "euler_rate_matrix",
     "state_derivative",
     "rk4_step",
     "HoverLinearization",

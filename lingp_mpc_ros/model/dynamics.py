@@ -10,32 +10,10 @@ import numpy as np
 
 from lingp_mpc_ros.errors import DataError
 from lingp_mpc_ros.model.quad_params import QuadrotorParams
+from lingp_mpc_ros.rotation import euler_rate_matrix, rpy_to_matrix
 
 NX = 12
 NU = 4
-
-
-def rotation_matrix(rpy: np.ndarray) -> np.ndarray:
-    """Body -> world rotation R = Rz(yaw) Ry(pitch) Rx(roll) for ``rpy`` (3,) in rad."""
-    roll, pitch, yaw = rpy
-    cr, sr = np.cos(roll), np.sin(roll)
-    cp, sp = np.cos(pitch), np.sin(pitch)
-    cy, sy = np.cos(yaw), np.sin(yaw)
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
-
-
-def euler_rate_matrix(rpy: np.ndarray) -> np.ndarray:
-    """W(rpy) with d(rpy)/dt = W omega_body for ZYX Euler angles (singular at pitch = +-pi/2)."""
-    roll, pitch, _ = rpy
-    cr, sr = np.cos(roll), np.sin(roll)
-    cp, tp = np.cos(pitch), np.tan(pitch)
-    return np.array([[1.0, sr * tp, cr * tp], [0.0, cr, -sr], [0.0, sr / cp, cr / cp]])
 
 
 def _check(name: str, value: np.ndarray, size: int) -> np.ndarray:
@@ -71,7 +49,7 @@ def state_derivative(
     rpy, v, omega = x[3:6], x[6:9], x[9:12]
     wrench = params.mixer @ u_sq
     inertia = np.asarray(params.inertia_kgm2)
-    rot = rotation_matrix(rpy)
+    rot = rpy_to_matrix(rpy)
     accel = rot[:, 2] * (wrench[0] / params.mass_kg)
     accel[2] -= params.gravity_mps2
     if force_world_n is not None:

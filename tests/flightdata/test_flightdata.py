@@ -16,7 +16,6 @@ from lingp_mpc_ros.flightdata import (
     force_samples,
     interaction_samples,
     load_flight,
-    quaternion_to_rotation,
 )
 
 G = 9.81
@@ -48,13 +47,6 @@ def _circle(radius=0.5, omega=1.5, z0=1.0):
     acc = lambda t: np.stack([-radius * omega**2 * np.cos(omega * t), -radius * omega**2 * np.sin(omega * t),
                               -0.1 * np.sin(t)], 1)
     return pos, vel, acc
-
-
-def test_quaternion_matches_scipy():
-    rng = np.random.default_rng(1)
-    q = rng.normal(size=(50, 4))
-    q /= np.linalg.norm(q, axis=1, keepdims=True)
-    np.testing.assert_allclose(quaternion_to_rotation(q), Rotation.from_quat(q).as_matrix(), atol=1e-12)
 
 
 def test_polynomial_hand_value():

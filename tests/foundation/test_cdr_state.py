@@ -24,7 +24,7 @@ from lingp_mpc_ros.interfaces import (
 from lingp_mpc_ros.interfaces.cdr_state import (
     decode_odometry, decode_pose_stamped, encode_clock, encode_odometry, encode_pose_stamped, stamp_of,
 )
-from lingp_mpc_ros.interfaces.state_msgs import rotate_by_quaternion
+from lingp_mpc_ros.rotation import rotate_by_quaternion
 
 RNG = np.random.default_rng(0)
 FRAME_LENGTHS = range(12)  # 5 is "world", the frame odometry_bytes / pose_bytes write
