@@ -1,8 +1,12 @@
-"""The package's root exception and its few specialisations."""
+"""The repository's root exception and its few specialisations."""
 
 
 class LingpError(Exception):
-    """Root of every error raised on purpose by :mod:`lingp_mpc_ros`."""
+    """Root of every error raised on purpose by :mod:`lingp_mpc_ros` and :mod:`sim_bridge`.
+
+    Catching it catches the simulator's errors too (:class:`sim_bridge.errors.SimBridgeError`
+    derives from it); tests/foundation/test_error_root.py checks every exception class.
+    """
 
 
 class ParameterError(LingpError, ValueError):

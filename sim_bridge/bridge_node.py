@@ -45,7 +45,6 @@ from lingp_mpc_ros.nodes.common import run_node
 from lingp_mpc_ros.errors import ParameterError
 from sim_bridge.commands import MotorCommand, SetpointCommand
 from sim_bridge.config import load_sim_config
-from sim_bridge.errors import SimBridgeError
 from sim_bridge.swarm_sim import Scenario, StepResult, SwarmSim
 
 MODES = ("lockstep", "realtime")
@@ -84,10 +83,7 @@ class SimBridge(Node):
             overrides["control_rate_hz"] = rates["control_rate_hz"]
         if rates["mocap_rate_hz"]:
             overrides["mocap"] = {"rate_hz": rates["mocap_rate_hz"]}
-        try:
-            self.sim = SwarmSim(load_sim_config(self._sim_config, overrides))
-        except SimBridgeError as exc:
-            raise ParameterError(f"sim_bridge: {exc}") from None
+        self.sim = SwarmSim(load_sim_config(self._sim_config, overrides))
         self.names = self.sim.names
         unknown = set(gated) - set(self.names)
         if unknown:

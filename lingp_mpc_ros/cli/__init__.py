@@ -35,12 +35,10 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``lingp``; errors raised on purpose become one line on stderr and exit code 2."""
     localhost_only_dds()
-    from sim_bridge.errors import SimBridgeError
-
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (LingpError, SimBridgeError) as exc:
+    except LingpError as exc:
         print(f"lingp {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
