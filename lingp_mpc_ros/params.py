@@ -91,24 +91,59 @@ def flatten(mapping: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
 
 
 def build_nested_dataclass(cls: type[T], values: Mapping[str, Any], where: str,
-                           nested: Mapping[str, Any]) -> T:
-    """Build a dataclass whose fields named in ``nested`` are themselves built from mappings.
+                           nested: Mapping[str, Any] | None = None,
+                           error: type[ParameterError] = ParameterError) -> T:
+    """Build a (frozen) dataclass from a nested mapping, rejecting unknown keys at every level.
 
-    ``nested`` maps a field name to a dataclass type (built with :func:`build_dataclass`) or
-    to a callable ``(mapping, where) -> value`` for fields that need their own checks.
+    A field whose default is a dataclass (a default instance or a ``default_factory``
+    that is a dataclass type) is built, recursively, from the mapping under its name; keys
+    it does not mention keep that class's defaults, and an empty YAML section (``None``)
+    means all defaults.
+
+    Parameters
+    ----------
+    cls
+        The dataclass type.
+    values
+        Parameter values, e.g. one section of :func:`node_params`.
+    where
+        Where the values came from, used in error messages; nested fields add ``/<name>``
+        (e.g. ``"params/sim.yaml:/sim_bridge/effects/wind"``).
+    nested
+        Field name -> dataclass type, or callable ``(mapping, where) -> value`` for fields
+        that need their own checks; takes precedence over the automatic choice above.
+    error
+        The :class:`ParameterError` subclass raised for bad input (e.g. the simulator's).
     """
+    builders = dict(nested or {})
+    for f in dataclasses.fields(cls):
+        sub = _dataclass_default_type(f)
+        if sub is not None:
+            builders.setdefault(f.name, sub)
     flat = dict(values)
-    for key, build in nested.items():
+    for key, build in builders.items():
         if key not in flat:
             continue
-        if not isinstance(flat[key], Mapping):
-            raise ParameterError(f"{where}: '{key}' = {flat[key]!r}: expected a mapping")
+        value = {} if flat[key] is None else flat[key]
+        if not isinstance(value, Mapping):
+            raise error(f"{where}: '{key}' = {value!r}: expected a mapping")
         sub_where = f"{where}/{key}"
-        flat[key] = build_dataclass(build, flat[key], sub_where) if dataclasses.is_dataclass(build) else build(flat[key], sub_where)
-    return build_dataclass(cls, flat, where)
+        flat[key] = (build_nested_dataclass(build, value, sub_where, error=error) if dataclasses.is_dataclass(build)
+                     else build(value, sub_where))
+    return build_dataclass(cls, flat, where, error)
 
 
-def build_dataclass(cls: type[T], values: Mapping[str, Any], where: str) -> T:
+def _dataclass_default_type(f: dataclasses.Field) -> type | None:
+    """The dataclass type of a field's default (instance or ``default_factory``), else None."""
+    if dataclasses.is_dataclass(f.default):
+        return type(f.default)
+    if f.default_factory is not dataclasses.MISSING and dataclasses.is_dataclass(f.default_factory):
+        return f.default_factory
+    return None
+
+
+def build_dataclass(cls: type[T], values: Mapping[str, Any], where: str,
+                    error: type[ParameterError] = ParameterError) -> T:
     """Build a (frozen) dataclass from a mapping, rejecting unknown keys.
 
     Missing keys keep the dataclass defaults. Lists are turned into tuples so
@@ -122,13 +157,15 @@ def build_dataclass(cls: type[T], values: Mapping[str, Any], where: str) -> T:
         Parameter values, e.g. one section of :func:`node_params`.
     where
         Where the values came from, used in error messages (e.g. ``"params/sim.yaml:/sim_bridge"``).
+    error
+        The :class:`ParameterError` subclass raised for bad input.
     """
     fields = {f.name: f for f in dataclasses.fields(cls)}
     unknown = sorted(set(values) - set(fields))
     if unknown:
-        raise ParameterError(f"{where}: unknown parameter(s) {unknown} for {cls.__name__}; allowed: {sorted(fields)}")
+        raise error(f"{where}: unknown parameter(s) {unknown} for {cls.__name__}; allowed: {sorted(fields)}")
     kwargs = {k: tuple(v) if isinstance(v, list) else v for k, v in values.items()}
     try:
         return cls(**kwargs)
     except TypeError as exc:
-        raise ParameterError(f"{where}: cannot build {cls.__name__}: {exc}") from None
+        raise error(f"{where}: cannot build {cls.__name__}: {exc}") from None

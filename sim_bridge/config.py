@@ -21,14 +21,12 @@ divide the physics rate; the mocap latency is rounded to whole physics steps (se
 from __future__ import annotations
 
 import copy
-import dataclasses
 import math
 import re
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
-from lingp_mpc_ros.errors import ParameterError
-from lingp_mpc_ros.params import build_dataclass, node_params
+from lingp_mpc_ros.params import build_dataclass, build_nested_dataclass, node_params
 
 from sim_bridge.errors import SimConfigError
 
@@ -357,32 +355,6 @@ def deep_merge(base: Mapping[str, Any], overrides: Mapping[str, Any] | None) -> 
     return merged
 
 
-def _build(cls: type, values: Any, where: str) -> Any:
-    """Build a (possibly nested) frozen dataclass from a mapping; errors become SimConfigError."""
-    if values is None:
-        values = {}
-    if not isinstance(values, Mapping):
-        raise SimConfigError(f"{where}: expected a mapping for {cls.__name__}, got {values!r}")
-    kwargs: dict[str, Any] = {}
-    nested = {f.name: f for f in dataclasses.fields(cls)}
-    for key, value in values.items():
-        f = nested.get(key)
-        sub = _dataclass_type(f) if f is not None else None
-        kwargs[key] = _build(sub, value, f"{where}.{key}") if sub is not None else value
-    try:
-        return build_dataclass(cls, kwargs, where)
-    except ParameterError as exc:
-        raise SimConfigError(str(exc)) from None
-
-
-def _dataclass_type(f: dataclasses.Field) -> type | None:
-    """The dataclass type of a field with a ``default_factory`` that is a dataclass, else None."""
-    factory = f.default_factory
-    if factory is not dataclasses.MISSING and dataclasses.is_dataclass(factory):
-        return factory
-    return None
-
-
 def _build_drones(models: Mapping[str, Any], drones: Mapping[str, Any]) -> tuple[DroneSpec, ...]:
     if not isinstance(drones, Mapping) or not drones:
         raise SimConfigError(f"sim config: parameter 'drones' = {drones!r}; expected a mapping name -> drone")
@@ -397,7 +369,7 @@ def _build_drones(models: Mapping[str, Any], drones: Mapping[str, Any]) -> tuple
         yaw = float(entry.pop("start_yaw_rad", 0.0))
         # Remaining keys override single model parameters (heterogeneous swarms).
         merged = deep_merge(models[model_name] or {}, entry)
-        params = _build(DroneParams, merged, where)
+        params = build_dataclass(DroneParams, merged, where, SimConfigError)
         specs.append(DroneSpec(str(name), params, tuple(float(c) for c in start), yaw))
     return tuple(sorted(specs, key=lambda s: int(s.name[2:]) if DRONE_NAME_PATTERN.match(s.name) else 0))
 
@@ -406,17 +378,8 @@ def config_from_mapping(values: Mapping[str, Any], where: str = "sim config") ->
     """Build and validate a :class:`SimConfig` from a ``ros__parameters`` mapping."""
     values = dict(values)
     models = values.pop("models", {"cf2x": {}})
-    drones = _build_drones(models, values.pop("drones", None))
-    scalar = {k: v for k, v in values.items()}
-    top = {f.name: f for f in dataclasses.fields(SimConfig)}
-    unknown = sorted(set(scalar) - set(top))
-    if unknown:
-        raise SimConfigError(f"{where}: unknown parameter(s) {unknown}; allowed: {sorted(top)} plus 'models'")
-    kwargs: dict[str, Any] = {"drones": drones}
-    for key, value in scalar.items():
-        sub = _dataclass_type(top[key])
-        kwargs[key] = _build(sub, value, key) if sub is not None else value
-    config = SimConfig(**kwargs)
+    values["drones"] = _build_drones(models, values.get("drones"))
+    config = build_nested_dataclass(SimConfig, values, where, error=SimConfigError)
     config.validate()
     return config
 
@@ -436,10 +399,7 @@ def load_sim_config(path: str = "sim.yaml", overrides: Mapping[str, Any] | None 
     node_name
         Section of the file to read.
     """
-    try:
-        values = node_params(path, node_name)
-    except ParameterError as exc:
-        raise SimConfigError(str(exc)) from None
+    values = node_params(path, node_name)
     if overrides and "drones" in overrides:
         # A drones override lists the whole swarm: it replaces, not merges, the file's drones.
         values["drones"] = {}
