@@ -98,22 +98,16 @@ def build_nested_dataclass(cls: type[T], values: Mapping[str, Any], where: str,
     A field whose default is a dataclass (a default instance or a ``default_factory``
     that is a dataclass type) is built, recursively, from the mapping under its name; keys
     it does not mention keep that class's defaults, and an empty YAML section (``None``)
-    means all defaults.
+    means all defaults. Nested fields add ``/<name>`` to ``where`` in error messages
+    (e.g. ``"params/sim.yaml:/sim_bridge/effects/wind"``).
 
     Parameters
     ----------
-    cls
-        The dataclass type.
-    values
-        Parameter values, e.g. one section of :func:`node_params`.
-    where
-        Where the values came from, used in error messages; nested fields add ``/<name>``
-        (e.g. ``"params/sim.yaml:/sim_bridge/effects/wind"``).
+    cls, values, where, error
+        As for :func:`build_dataclass` (``error``: e.g. the simulator's SimConfigError).
     nested
         Field name -> dataclass type, or callable ``(mapping, where) -> value`` for fields
         that need their own checks; takes precedence over the automatic choice above.
-    error
-        The :class:`ParameterError` subclass raised for bad input (e.g. the simulator's).
     """
     builders = dict(nested or {})
     for f in dataclasses.fields(cls):
