@@ -158,7 +158,9 @@ class MultipleShootingQp:
         self._solver.update(q=q, l=lo, u=hi, Ax=self._fill(a, b, np.where(active[:, None], normals, 0.0)))
         if z_warm is not None:
             self._solver.warm_start(x=z_warm)
-        res = self._solver.solve()
+        # Unsolved statuses come back in res.info and are handled below (fallbacks), not raised;
+        # passing it explicitly keeps this when osqp's default turns to True.
+        res = self._solver.solve(raise_error=False)
         status = str(res.info.status)
         z = np.asarray(res.x, dtype=float)
         usable = "infeasible" not in status and "non_cvx" not in status and z.shape == (self.n_z,) and bool(np.all(np.isfinite(z)))

@@ -116,7 +116,9 @@ class OsqpBackend:
             self._solver.warm_start(
                 x=_shift_blocks(self._last_x, self._shift_sizes_x), y=_shift_blocks(self._last_y, self._shift_sizes_y)
             )
-        res = self._solver.solve()
+        # Unsolved statuses come back in res.info and are handled below (fallbacks), not raised;
+        # passing it explicitly keeps this when osqp's default turns to True.
+        res = self._solver.solve(raise_error=False)
         status = str(res.info.status)
         success = int(res.info.status_val) == int(osqp.SolverStatus.OSQP_SOLVED)
         u_flat = np.asarray(res.x, dtype=float)
