@@ -21,10 +21,10 @@ import argparse
 import time
 
 import numpy as np
-import pybullet as pb
 
 from sim_bridge.commands import SetpointCommand
 from sim_bridge.config import load_sim_config
+from sim_bridge.pybullet_quiet import pybullet as pb
 from sim_bridge.swarm_sim import Scenario, SwarmSim
 
 ALL_EFFECTS_ON = {

@@ -26,4 +26,5 @@ Modules, one concept each:
 - :mod:`.onboard_pid`: the Crazyflie-like cascaded PID (also the project's PID baseline);
 - :mod:`.commands`: command types and bad-input sanitation with per-drone counts;
 - :mod:`.failsafe`: the command-timeout state machine; :mod:`.state`: the swarm state record.
+- :mod:`.pybullet_quiet`: the one import of ``pybullet``, without its build-time banner on stderr.
 """

@@ -27,7 +27,6 @@ from dataclasses import dataclass, field
 from typing import Callable, Mapping, NamedTuple, Optional
 
 import numpy as np
-import pybullet as pb
 
 from sim_bridge.commands import CommandEvent, CommandSanitizer, MotorCommand, SetpointCommand
 from sim_bridge.config import GRAVITY_MPS2, SimConfig
@@ -38,6 +37,7 @@ from sim_bridge.failsafe import CUT, HOLD, IDLE, LANDING, Failsafe
 from sim_bridge.mocap import MocapSample, MocapStream
 from sim_bridge.onboard_pid import OnboardPid
 from sim_bridge.noise import NormalBlocks
+from sim_bridge.pybullet_quiet import pybullet as pb
 from sim_bridge.rotation import quat_multiply, rpy_to_quat
 from sim_bridge.rotors import mixer_matrix, motor_lag_gain, rotor_positions_body_m
 from sim_bridge.state import SwarmState, UnknownDroneError
