@@ -211,11 +211,10 @@ class RosGraph:
 
     def close(self) -> None:
         for process in self.processes:
-            if process.running:
-                try:
-                    process.stop()
-                except AssertionError:
-                    pass
+            try:
+                process.stop()  # also closes the log of a process that has already exited
+            except AssertionError:
+                pass
         if self._probe is not None:
             self._probe.close()
         clean_stale_shm(self.started_s)
