@@ -240,6 +240,8 @@ def test_sparse_fit_of_one_bo_episode_stays_within_the_data():
         assert np.abs(gradient).max() < 5.0, (trial, np.abs(gradient).max())
 
 
+# max_iter=20 keeps the fit short; which likelihood is called does not depend on convergence.
+@pytest.mark.filterwarnings("ignore:fit_gp. L-BFGS-B did not converge:RuntimeWarning")
 @pytest.mark.parametrize("n_points, exact", [(800, True), (1500, False)])
 def test_sparse_hyper_parameters_come_from_the_exact_likelihood_only_for_small_data_sets(monkeypatch, n_points, exact):
     # The rule is on the whole data set, not on the 400-point optimisation subset: with the exact
