@@ -67,6 +67,7 @@ class NodeProcess:
             except subprocess.TimeoutExpired:
                 self.popen.kill()
                 self.popen.wait()
+                self._log.close()
                 raise AssertionError(f"{self.exe} ignored signal {sig} for {timeout_s} s:\n{self.output()}")
         self._log.close()
         return self.popen.returncode
