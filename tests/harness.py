@@ -117,6 +117,7 @@ class NodeProcess:
             except subprocess.TimeoutExpired:
                 self.popen.kill()
                 self.popen.wait()
+                self._log.close()
                 raise AssertionError(f"{self.exe} ignored signal {sig} for {timeout_s} s:\n{self.output()}")
         self._log.close()
         return self.popen.returncode
@@ -261,11 +262,10 @@ class RosGraph:
 
     def close(self) -> None:
         for process in self.processes:
-            if process.running:
-                try:
-                    process.stop()
-                except AssertionError:
-                    pass
+            try:
+                process.stop()  # also closes the log of a process that has already exited
+            except AssertionError:
+                pass
         if self._probe is not None:
             self._probe.close()
         clean_stale_shm(self.started_s)
