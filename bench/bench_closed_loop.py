@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 
-def _baseline(plan, fly, preset: str, seed: int) -> float:
+def _baseline(plan, preset: str, seed: int) -> float:
     """Wall time (s) of the bare simulator flying ``plan`` with the onboard PID."""
     from sim_bridge.commands import SetpointCommand
     from sim_bridge.config import load_sim_config
@@ -29,11 +29,11 @@ def _baseline(plan, fly, preset: str, seed: int) -> float:
 
     from lingp_mpc_ros.experiments.runner import sim_overrides
 
-    cfg = load_sim_config(overrides=sim_overrides(fly, preset))
+    cfg = load_sim_config(overrides=sim_overrides(preset))
     with SwarmSim(cfg) as sim:
         start = {d: tuple(plan.tracks[d].at(0.0)[0, 0:3]) for d in cfg.drone_names}
         sim.reset(Scenario(start_position_m=start, hover_start=True), seed=seed)
-        dt = fly.control_period_s
+        dt = cfg.control_dt_s
         steps = int(round(plan.duration_s / dt))
         t0 = time.perf_counter()
         for k in range(steps):
@@ -52,6 +52,7 @@ def main() -> None:
     from lingp_mpc_ros.experiments.runner import run_flight
     from lingp_mpc_ros.gp.model import GPModel
     from lingp_mpc_ros.planning import load_planner_params
+    from lingp_mpc_ros.timing import load_timing
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
@@ -67,7 +68,7 @@ def main() -> None:
         else:
             fly_collection(Path(tmp), args.preset, 0)
             model = fit_from_bag(Path(tmp) / "collect.mcap")[0].model
-        base = min(_baseline(plan, fly, args.preset, 0) for _ in range(args.repeats))
+        base = min(_baseline(plan, args.preset, 0) for _ in range(args.repeats))
         rows = [{"config": "baseline: sim + onboard PID only", "wall_s": base, "rtf": plan.duration_s / base,
                  "vs_baseline": 1.0}]
         for controller in ("pid", "linmpc", "linmpc_lingp"):
@@ -82,8 +83,9 @@ def main() -> None:
                 rows.append({"config": f"{controller}{' + MCAP' if record else ''}", "wall_s": wall,
                              "rtf": plan.duration_s / wall, "vs_baseline": wall / base,
                              "step_median_s": float(np.min(steps))})
-    print(f"swap of {plan.duration_s:.1f} s sim time, 2 drones, physics {fly.physics_rate_hz:g} Hz, "
-          f"control {fly.control_rate_hz:g} Hz, best of {args.repeats}")
+    timing = load_timing()
+    print(f"swap of {plan.duration_s:.1f} s sim time, 2 drones, physics {timing.physics_rate_hz:g} Hz, "
+          f"control {timing.control_rate_hz:g} Hz, best of {args.repeats}")
     print(f"{'config':<36} {'wall [s]':>9} {'RTF':>7} {'x baseline':>11} {'ctl step median':>16}")
     for r in rows:
         step = f"{r['step_median_s'] * 1e3:.3f} ms" if "step_median_s" in r else ""

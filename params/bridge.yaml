@@ -4,12 +4,7 @@
   ros__parameters:
     sim_config: sim.yaml          # simulator truth: a file in params/ or a path
     downwash_preset: ""           # "" = as in sim_config; "paper" | "realistic" overrides it
-    # Timing of the graph: the MPC runs at 100 Hz (params/mpc.yaml), so physics at 500 Hz
-    # (an integer number of steps per control period) and mocap at 100 Hz, as in params/fly.yaml.
-    # 0 = the value in sim_config.
-    physics_rate_hz: 500.0
-    control_rate_hz: 100.0
-    mocap_rate_hz: 100.0
+    # The physics, control and mocap rates are the graph's: params/timing.yaml.
     seed: 0                       # seed of every random draw of the simulator
     mode: lockstep                # lockstep: step when every gated drone answered the tick | realtime: wall clock
     lockstep_timeout_s: 0.5       # lockstep: wall time to wait for the answers before stepping anyway (counted)

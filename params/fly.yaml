@@ -1,14 +1,11 @@
 # In-process closed loop and the per-role cores shared with the nodes (issue 5). SI units.
 /fly:
   ros__parameters:
-    physics_rate_hz: 500.0          # must be a multiple of control_rate_hz and mocap_rate_hz
-    control_rate_hz: 100.0          # the MPC's period is 0.01 s (params/mpc.yaml control_period_s)
-    mocap_rate_hz: 100.0
+    # The loop's physics, control, mocap and linearizer rates: params/timing.yaml.
     lower_drone: cf1                # the drone under the downwash; tracking metrics are about it
     upper_drone: cf2
     backend: admm                   # admm | osqp (overrides params/mpc.yaml backend)
     linearizer:
-      rate_hz: 10.0                 # re-linearization rate on sim time
       pose_max_age_s: 0.1           # a neighbour/self pose older than this makes the LinGP invalid
       interaction_radius_m: 1.0     # neighbours farther away get no term
     controller:

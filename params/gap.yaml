@@ -32,6 +32,4 @@
     unexplained_verdict_fraction: 0.5  # above this share unexplained, the report says nothing explains the gap
     # how far it shrinks
     horizons_steps: [1, 10, 25]     # k-step open-loop prediction error at these k (samples)
-    sim_rerun: true                 # re-run tracked flights in SwarmSim with the fitted effects as external forces
-    sim_physics_rate_hz: 500.0
-    sim_control_rate_hz: 100.0
+    sim_rerun: true                 # re-run tracked flights in SwarmSim (rates: timing.yaml) with the fitted effects as external forces

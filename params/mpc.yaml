@@ -3,7 +3,7 @@
 # docs/CONVENTIONS.md); the simulator's truth lives in its own file.
 /mpc_controller:
   ros__parameters:
-    control_period_s: 0.01        # 100 Hz
+    # control_period_s: 1 / control_rate_hz of params/timing.yaml
     horizon: 20                   # prediction steps N
     backend: admm                 # admm | osqp
     model:

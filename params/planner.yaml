@@ -2,7 +2,7 @@
 # Positions in m (world, z up), times in s.
 /planner:
   ros__parameters:
-    control_period_s: 0.01          # references are sampled at the control rate
+    # References are sampled at the control period of params/timing.yaml.
     swap:
       center_m: [0.0, 0.0, 1.0]     # midpoint of the two drones' x-y positions; z of the lower drone
       separation_m: 0.5             # x-y distance between the drones

@@ -1,11 +1,9 @@
 # PyBullet Crazyflie swarm simulator (sim_bridge, issue 3). SI units; rotor speed in rad/s.
 # This file is the simulator's TRUTH; the controllers' belief lives in their own files.
-# Timing: physics_rate_hz / control_rate_hz and physics_rate_hz / mocap.rate_hz must be integers.
-# For a 100 Hz controller use physics_rate_hz: 500 (or 1000), control_rate_hz: 100, mocap.rate_hz: 100.
+# Timing: physics_rate_hz, control_rate_hz and mocap.rate_hz come from params/timing.yaml (500,
+# 100, 100 Hz); a simulator file that sets them must agree with it.
 /sim_bridge:
   ros__parameters:
-    physics_rate_hz: 240.0
-    control_rate_hz: 120.0
     ground_plane: true
     on_unknown_drone: raise        # raise | report (report: listed in StepResult.unknown_drones)
 
@@ -99,8 +97,7 @@
 
     mocap:
       enabled: true
-      rate_hz: 120.0
-      latency_s: 0.0125            # rounded to whole physics steps (3 steps at 240 Hz)
+      latency_s: 0.012             # rounded to whole physics steps (6 steps at 500 Hz)
       position_std_m: 0.0005
       angle_std_rad: 0.002
       dropout_prob: 0.0

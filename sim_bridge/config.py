@@ -11,11 +11,11 @@ Timing model
 Physics runs at ``physics_rate_hz``. One call of :meth:`sim_bridge.swarm_sim.SwarmSim.step`
 advances one control period, ``physics_rate_hz / control_rate_hz`` physics steps, which
 must be an integer (commands are held constant over the period: zero-order hold, the
-motor lag still runs at the physics rate). A 100 Hz controller therefore needs a physics
-rate that is a multiple of 100: use ``physics_rate_hz: 500`` (5 sub-steps) or 1000; the
-default 240 Hz allows control at 240, 120, 80, 60, 48, 40, ... Hz. The mocap rate must also
-divide the physics rate; the mocap latency is rounded to whole physics steps (see
-:class:`MocapParams`).
+motor lag still runs at the physics rate). The mocap rate must also divide the physics
+rate; the mocap latency is rounded to whole physics steps (see :class:`MocapParams`).
+The three rates come from ``params/timing.yaml`` (:mod:`lingp_mpc_ros.timing`): 500 Hz
+physics, 100 Hz control and mocap, as in the graph; a simulator file that sets them must
+agree with it, ``overrides`` may differ.
 """
 
 from __future__ import annotations
@@ -29,6 +29,7 @@ from typing import Any, Mapping
 
 from lingp_mpc_ros.errors import ParameterError
 from lingp_mpc_ros.params import build_dataclass, node_params
+from lingp_mpc_ros.timing import load_timing
 
 from sim_bridge.errors import SimConfigError
 
@@ -36,6 +37,9 @@ GRAVITY_MPS2 = 9.81
 """Magnitude of gravity (m/s^2), fixed by docs/CONVENTIONS.md."""
 
 NODE_NAME = "sim_bridge"
+#: Keys of the simulator's file that derive from params/timing.yaml -> the timing block's names.
+TIMING_KEYS = {"physics_rate_hz": "physics_rate_hz", "control_rate_hz": "control_rate_hz",
+               "mocap.rate_hz": "mocap_rate_hz"}
 DRONE_NAME_PATTERN = re.compile(r"^cf[1-9][0-9]*$")
 
 
@@ -210,8 +214,8 @@ class MocapParams:
     """
 
     enabled: bool = True
-    rate_hz: float = 120.0
-    latency_s: float = 0.0125
+    rate_hz: float = 100.0
+    latency_s: float = 0.012
     position_std_m: float = 0.0005
     angle_std_rad: float = 0.002
     dropout_prob: float = 0.0
@@ -262,8 +266,8 @@ class SimConfig:
     """Everything :class:`sim_bridge.swarm_sim.SwarmSim` needs."""
 
     drones: tuple[DroneSpec, ...]
-    physics_rate_hz: float = 240.0
-    control_rate_hz: float = 120.0
+    physics_rate_hz: float = 500.0
+    control_rate_hz: float = 100.0
     ground_plane: bool = True
     on_unknown_drone: str = "raise"
     effects: EffectsParams = field(default_factory=EffectsParams)
@@ -423,12 +427,14 @@ def config_from_mapping(values: Mapping[str, Any], where: str = "sim config") ->
 
 def load_sim_config(path: str = "sim.yaml", overrides: Mapping[str, Any] | None = None,
                     node_name: str = NODE_NAME) -> SimConfig:
-    """Load ``params/sim.yaml`` (or ``path``), deep-merge ``overrides`` and validate.
+    """Load ``params/sim.yaml`` (or ``path``) with the rates of ``params/timing.yaml``,
+    deep-merge ``overrides`` and validate.
 
     Parameters
     ----------
     path
-        A YAML file, or a bare name looked up in ``params/``.
+        A YAML file, or a bare name looked up in ``params/``. Rates it sets must equal the
+        timing block's (:class:`~lingp_mpc_ros.errors.ParameterError` otherwise).
     overrides
         Nested mapping merged over the file's ``ros__parameters``; e.g.
         ``{"effects": {"downwash": {"enabled": False}}}``. A ``drones`` override replaces
@@ -440,10 +446,12 @@ def load_sim_config(path: str = "sim.yaml", overrides: Mapping[str, Any] | None 
         values = node_params(path, node_name)
     except ParameterError as exc:
         raise SimConfigError(str(exc)) from None
+    where = f"{path}:/{node_name}"
+    values = load_timing().fill(values, TIMING_KEYS, where)
     if overrides and "drones" in overrides:
         # A drones override lists the whole swarm: it replaces, not merges, the file's drones.
         values["drones"] = {}
-    return config_from_mapping(deep_merge(values, overrides), where=f"{path}:/{node_name}")
+    return config_from_mapping(deep_merge(values, overrides), where=where)
 
 
 def all_effects_off(overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:

@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 
-def _real_tracking(paths, flights, params, sim_config_path):
+def _real_tracking(paths, flights, sim_config_path):
     """Tracking re-run for logs with a reference: the sim flies it, without and with the fitted effects."""
     import numpy as np
 
@@ -24,9 +24,7 @@ def _real_tracking(paths, flights, params, sim_config_path):
 
     drones = {f"cf{i + 1}": {"model": "cf21_real", "mass_kg": f.mass_kg, "motor_tau_s": 0.0,
                              "start_position_m": [float(c) for c in f.position_m[0]]} for i, f in enumerate(flights)}
-    config = load_sim_config(sim_config_path, overrides=all_effects_off({
-        "physics_rate_hz": params.sim_physics_rate_hz, "control_rate_hz": params.sim_control_rate_hz,
-        "mocap": {"rate_hz": params.sim_control_rate_hz}, "drones": drones}))
+    config = load_sim_config(sim_config_path, overrides=all_effects_off({"drones": drones}))
     tracks = {f.name: (f.t_s - t0, f.position_m) for f in flights}
     airborne = [f.t_s[f.position_m[:, 2] > f.position_m[:, 2].min() + 0.1] - t0 for f in flights]
     span = (max(float(a[0]) for a in airborne) + 1.0, min(float(a[-1]) for a in airborne) - 1.0)
@@ -54,7 +52,7 @@ def _diagnose(args) -> int:
     flights = [f for p in args.real for f in load_flight(p, fd_params)]
     tracking = None
     if params.sim_rerun and not args.no_sim_rerun and len(flights) == len(args.real):
-        tracking = _real_tracking(args.real, flights, params, args.sim_config)
+        tracking = _real_tracking(args.real, flights, args.sim_config)
     diag = diagnose(flights, params, fd_params=fd_params, tracking=tracking)
     cross = None
     if args.eval:

@@ -12,6 +12,7 @@ import numpy as np
 from lingp_mpc_ros.errors import ParameterError
 from lingp_mpc_ros.model.quad_params import QuadrotorParams, quadrotor_params_from_mapping
 from lingp_mpc_ros.params import build_dataclass, build_nested_dataclass, node_params
+from lingp_mpc_ros.timing import load_timing
 
 BACKENDS = ("admm", "osqp")
 
@@ -166,5 +167,8 @@ def mpc_params_from_mapping(values: Mapping[str, Any], where: str) -> MpcParams:
 
 
 def load_mpc_params(path: str | os.PathLike = "mpc.yaml", node_name: str = "mpc_controller") -> MpcParams:
-    """Read :class:`MpcParams` from a params file (default params/mpc.yaml, node /mpc_controller)."""
-    return mpc_params_from_mapping(node_params(path, node_name), f"{path}:/{node_name.lstrip('/')}")
+    """Read :class:`MpcParams` from a params file (default params/mpc.yaml, node /mpc_controller);
+    ``control_period_s`` is params/timing.yaml's control period."""
+    where = f"{path}:/{node_name.lstrip('/')}"
+    values = load_timing().fill(node_params(path, node_name), {"control_period_s": "control_period_s"}, where)
+    return mpc_params_from_mapping(values, where)

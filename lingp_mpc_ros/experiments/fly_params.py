@@ -9,6 +9,7 @@ from typing import Any, Mapping
 
 from lingp_mpc_ros.errors import ParameterError
 from lingp_mpc_ros.params import build_nested_dataclass, node_params
+from lingp_mpc_ros.timing import load_timing
 
 
 def _positive(owner: str, name: str, value: Any) -> None:
@@ -18,7 +19,7 @@ def _positive(owner: str, name: str, value: Any) -> None:
 
 @dataclasses.dataclass(frozen=True)
 class LinearizerParams:
-    """Linearizer core: rate (Hz, sim time), pose staleness limit (s), interaction radius (m)."""
+    """Linearizer core: rate (Hz, sim time; params/timing.yaml), pose staleness limit (s), interaction radius (m)."""
 
     rate_hz: float = 10.0
     pose_max_age_s: float = 0.1
@@ -78,15 +79,8 @@ class CollectParams:
 
 @dataclasses.dataclass(frozen=True)
 class FlyParams:
-    """Timing of the in-process loop, drone roles and the cores' parameters.
+    """Drone roles and the per-role cores' parameters (the loop's rates: params/timing.yaml)."""
 
-    ``physics_rate_hz / control_rate_hz`` and ``physics_rate_hz / mocap_rate_hz`` must be
-    integers (the simulator holds commands over whole physics steps).
-    """
-
-    physics_rate_hz: float = 500.0
-    control_rate_hz: float = 100.0
-    mocap_rate_hz: float = 100.0
     lower_drone: str = "cf1"
     upper_drone: str = "cf2"
     backend: str = "admm"
@@ -96,25 +90,17 @@ class FlyParams:
     collect: CollectParams = CollectParams()
 
     def __post_init__(self) -> None:
-        for name in ("physics_rate_hz", "control_rate_hz", "mocap_rate_hz"):
-            _positive("fly", name, getattr(self, name))
-        for name in ("control_rate_hz", "mocap_rate_hz"):
-            ratio = self.physics_rate_hz / getattr(self, name)
-            if abs(ratio - round(ratio)) > 1e-9:
-                raise ParameterError(f"fly.{name} = {getattr(self, name)!r}: expected a divisor of "
-                                     f"physics_rate_hz = {self.physics_rate_hz!r}")
         if self.lower_drone == self.upper_drone:
             raise ParameterError(f"fly.upper_drone = {self.upper_drone!r}: expected a drone other than lower_drone")
         if self.backend not in ("admm", "osqp"):
             raise ParameterError(f"fly.backend = {self.backend!r}: expected 'admm' or 'osqp'")
 
-    @property
-    def control_period_s(self) -> float:
-        return 1.0 / self.control_rate_hz
-
 
 _NESTED = {"linearizer": LinearizerParams, "controller": ControllerParams, "estimator": EstimatorParams,
            "collect": CollectParams}
+
+#: Keys of params/fly.yaml that derive from params/timing.yaml.
+TIMING_KEYS = {"linearizer.rate_hz": "linearizer_rate_hz"}
 
 
 def fly_params_from_mapping(values: Mapping[str, Any], where: str) -> FlyParams:
@@ -123,5 +109,6 @@ def fly_params_from_mapping(values: Mapping[str, Any], where: str) -> FlyParams:
 
 
 def load_fly_params(path: str | os.PathLike = "fly.yaml", node_name: str = "fly") -> FlyParams:
-    """Read :class:`FlyParams` (default params/fly.yaml, section /fly)."""
-    return fly_params_from_mapping(node_params(path, node_name), f"{path}:/{node_name}")
+    """Read :class:`FlyParams` (default params/fly.yaml, section /fly) with the linearizer's rate of params/timing.yaml."""
+    where = f"{path}:/{node_name}"
+    return fly_params_from_mapping(load_timing().fill(node_params(path, node_name), TIMING_KEYS, where), where)

@@ -69,15 +69,13 @@ class FlightResult:
     interaction_force_n: Optional[np.ndarray] = None
 
 
-def sim_overrides(fly: FlyParams, preset: str, extra: Optional[dict] = None) -> dict:
-    """Overrides of params/sim.yaml for the loop's timing and the downwash ``preset``."""
+def sim_overrides(preset: str, extra: Optional[dict] = None) -> dict:
+    """Overrides of params/sim.yaml for the downwash ``preset`` (the rates are params/timing.yaml's)."""
     from sim_bridge.config import deep_merge
 
     if preset not in PRESETS:
         raise ParameterError(f"preset = {preset!r}: expected one of {PRESETS}")
-    base = {"physics_rate_hz": fly.physics_rate_hz, "control_rate_hz": fly.control_rate_hz,
-            "mocap": {"rate_hz": fly.mocap_rate_hz}, "effects": {"downwash": {"preset": preset}}}
-    return deep_merge(base, extra)
+    return deep_merge({"effects": {"downwash": {"preset": preset}}}, extra)
 
 
 class _Recorder:
@@ -147,14 +145,14 @@ def run_flight(plan: FlightPlan, controller: str, preset: str = "realistic", see
             raise ParameterError(f"{name} = {value!r} needs a GP model (--gp model.npz); got none")
     fly = fly or load_fly_params()
     mpc_params = mpc_params or load_mpc_params()
-    dt = fly.control_period_s
+    cfg = load_sim_config(overrides=sim_overrides(preset, sim_extra_overrides))
+    dt = cfg.control_dt_s
     if abs(mpc_params.control_period_s - dt) > 1e-12:
-        raise ParameterError(f"mpc control_period_s = {mpc_params.control_period_s} s but fly control_rate_hz = "
-                             f"{fly.control_rate_hz} Hz: expected the same period")
+        raise ParameterError(f"mpc control_period_s = {mpc_params.control_period_s} s but the simulator's control "
+                             f"period is {dt} s: expected the same period")
     for name, track in plan.tracks.items():
         if abs(track.dt_s - dt) > 1e-12:
             raise ParameterError(f"plan track {name}: dt_s = {track.dt_s} s, expected the control period {dt} s")
-    cfg = load_sim_config(overrides=sim_overrides(fly, preset, sim_extra_overrides))
     names = cfg.drone_names
     missing = [n for n in names if n not in plan.tracks]
     if missing:
@@ -201,7 +199,7 @@ def _fly(sim, cfg, plan, roles, controller, preset, seed, gp_model, fly, mpc_par
          bag_path, MotorCommand, SetpointCommand, Scenario) -> FlightResult:
     names = cfg.drone_names
     n = len(names)
-    dt = fly.control_period_s
+    dt = cfg.control_dt_s
     tracks = plan.tracks
     start = {d: tuple(tracks[d].at(0.0)[0, 0:3]) for d in names}
     state = sim.reset(Scenario(start_position_m=start, hover_start=True), seed=seed)

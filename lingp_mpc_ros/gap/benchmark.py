@@ -56,12 +56,11 @@ class GeneratedFlight:
 
 
 def base_overrides() -> dict:
-    """Nominal simulation for the benchmark: every effect off, realistic sensing, 100 Hz control."""
+    """Nominal simulation for the benchmark: every effect off, realistic sensing, the rates of params/timing.yaml."""
     from sim_bridge.config import all_effects_off
 
     return all_effects_off({
-        "physics_rate_hz": 500.0, "control_rate_hz": 100.0,
-        "mocap": {"rate_hz": 100.0, "latency_s": 0.0, "position_std_m": 0.0002, "angle_std_rad": 0.001},
+        "mocap": {"latency_s": 0.0, "position_std_m": 0.0002, "angle_std_rad": 0.001},
         "onboard_estimate": {"velocity_std_mps": 0.04, "rate_std_radps": 0.02},
         "drones": {"cf1": {"model": "cf2x", "motor_tau_s": 0.0, "start_position_m": [0.0, 0.0, 0.4]},
                    "cf2": {"model": "cf2x", "motor_tau_s": 0.0, "start_position_m": [0.4, 0.0, 0.6]}},
@@ -157,9 +156,10 @@ def _config_for(case: BenchmarkCase):
     return load_sim_config(overrides=merged), hooks
 
 
-def random_walk_references(duration_s: float, rng: np.random.Generator, dt_s: float = 0.01,
+def random_walk_references(duration_s: float, rng: np.random.Generator, dt_s: float,
                            segment_s: float = 2.0) -> dict[str, Reference]:
-    """Smooth random walks for cf1 and cf2: cf2 stays above cf1 and often right over it; cf1 often skims the ground."""
+    """Smooth random walks for cf1 and cf2, sampled every ``dt_s``: cf2 stays above cf1 and often right over it;
+    cf1 often skims the ground."""
     n_seg = int(math.ceil(duration_s / segment_s)) + 1
     wp = {"cf1": [np.array([0.0, 0.0, 0.4])], "cf2": [np.array([0.3, 0.0, 0.7])]}
     for _ in range(n_seg):
@@ -197,7 +197,7 @@ def fly_case(case: BenchmarkCase, duration_s: float = 40.0) -> GeneratedFlight:
 
     config, hooks = _config_for(case)
     rng = np.random.default_rng(case.seed)
-    refs = random_walk_references(duration_s, rng)
+    refs = random_walk_references(duration_s, rng, config.control_dt_s)
     names = list(config.drone_names)
     sim = SwarmSim(config)
     try:

@@ -39,8 +39,9 @@ class GapParams:
         If the unexplained share of the structured residual exceeds this, say nothing explains it.
     horizons_steps
         k of the k-step open-loop prediction errors.
-    sim_rerun, sim_physics_rate_hz, sim_control_rate_hz
-        Re-run tracked flights in the simulator with the fitted effects (before/after).
+    sim_rerun
+        Re-run tracked flights in the simulator with the fitted effects (before/after), at
+        the rates of params/timing.yaml.
     """
 
     min_thrust_fraction: float = 0.5
@@ -64,15 +65,13 @@ class GapParams:
     unexplained_verdict_fraction: float = 0.5
     horizons_steps: tuple = (1, 10, 25)
     sim_rerun: bool = True
-    sim_physics_rate_hz: float = 500.0
-    sim_control_rate_hz: float = 100.0
 
     def __post_init__(self) -> None:
         if isinstance(self.ground_z_m, Mapping):
             object.__setattr__(self, "ground_z_m", tuple((str(k), float(v)) for k, v in self.ground_z_m.items()))
         if not 0.0 < self.test_fraction < 1.0:
             raise ParameterError(f"gap.test_fraction: got {self.test_fraction}, expected in (0, 1)")
-        for name in ("split_block_s", "region_min_magnitude_g", "sim_physics_rate_hz", "sim_control_rate_hz"):
+        for name in ("split_block_s", "region_min_magnitude_g"):
             if not float(getattr(self, name)) > 0:
                 raise ParameterError(f"gap.{name}: got {getattr(self, name)}, expected > 0")
         for name in ("penalty_per_effect", "min_effect_z", "significant_gap_fraction", "significant_gap_rms_g"):

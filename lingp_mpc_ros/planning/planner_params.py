@@ -9,6 +9,7 @@ from typing import Any, Mapping
 
 from lingp_mpc_ros.errors import ParameterError
 from lingp_mpc_ros.params import build_nested_dataclass, node_params
+from lingp_mpc_ros.timing import load_timing
 
 
 def _triplet(owner: str, name: str, value: Any) -> tuple[float, float, float]:
@@ -82,5 +83,8 @@ def planner_params_from_mapping(values: Mapping[str, Any], where: str) -> Planne
 
 
 def load_planner_params(path: str | os.PathLike = "planner.yaml", node_name: str = "planner") -> PlannerParams:
-    """Read :class:`PlannerParams` (default params/planner.yaml, node /planner)."""
-    return planner_params_from_mapping(node_params(path, node_name), f"{path}:/{node_name.lstrip('/')}")
+    """Read :class:`PlannerParams` (default params/planner.yaml, node /planner); ``control_period_s``
+    is params/timing.yaml's control period."""
+    where = f"{path}:/{node_name.lstrip('/')}"
+    values = load_timing().fill(node_params(path, node_name), {"control_period_s": "control_period_s"}, where)
+    return planner_params_from_mapping(values, where)

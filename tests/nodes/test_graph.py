@@ -19,8 +19,11 @@ from lingp_mpc_ros.bag.reader import decode_messages
 from lingp_mpc_ros.experiments.runner import run_flight
 from lingp_mpc_ros.gp.model import GPModel
 from lingp_mpc_ros.interfaces import FAILSAFE_HOLD, FAILSAFE_NOMINAL_MPC, odometry_from_msg, status_from_msg
+from lingp_mpc_ros.timing import load_timing
 from tests.harness import RosGraph
 from tests.nodes.graph import FLY, LOWER, UPPER, mission_plan, start_graph, stop_recording
+
+TIMING = load_timing()
 
 MISSION_TIMEOUT_S = 240.0
 GRAPH_TYPES = {
@@ -82,7 +85,7 @@ def test_lingp_arrives_at_10_hz_of_sim_time_and_the_controller_at_its_rate(graph
     assert abs(rate_hz - FLY.linearizer.rate_hz) <= 0.1 * FLY.linearizer.rate_hz, rate_hz
     assert np.all(np.abs(np.diff(lingp) - 1.0 / FLY.linearizer.rate_hz) < 0.1 / FLY.linearizer.rate_hz)
     cmd = stamps(graph_bags[0], f"/{LOWER}/cmd_motors")
-    np.testing.assert_allclose(np.diff(cmd), 1.0 / FLY.control_rate_hz, atol=1e-6)
+    np.testing.assert_allclose(np.diff(cmd), TIMING.control_period_s, atol=1e-6)
 
 
 def _stamp_s(msg) -> float:
@@ -114,7 +117,7 @@ def comparable_contents(bag: Path, t_end_s: float) -> dict[str, list]:
 def test_the_bag_holds_every_tick_of_the_flight(graph_bags):
     # The recorder runs behind the stream (woken in batches) and must still store every sample:
     # a reader that falls behind the writers' history, or is stopped with messages queued, has gaps.
-    dt_ns = round(1e9 * FLY.control_period_s)
+    dt_ns = round(1e9 * TIMING.control_period_s)
     n_ticks = round(mission_plan().duration_s * 1e9 / dt_ns) + 1
     for bag in graph_bags:
         ticks: dict[str, set[int]] = {}

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import sim_bridge
 
-ALLOWED = {"lingp_mpc_ros.params", "lingp_mpc_ros.errors"}
+ALLOWED = {"lingp_mpc_ros.params", "lingp_mpc_ros.errors", "lingp_mpc_ros.timing"}
 
 
 def test_sim_bridge_imports_only_generic_helpers():

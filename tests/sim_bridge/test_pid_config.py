@@ -42,10 +42,10 @@ def test_pid_class_is_reusable_without_sim():
 
 
 def test_control_rate_must_divide_physics_rate():
-    with pytest.raises(SimConfigError, match="control_rate_hz.*100.*physics_rate_hz=240"):
-        load_sim_config(overrides={"control_rate_hz": 100.0})
-    cfg = load_sim_config(overrides={"physics_rate_hz": 500.0, "control_rate_hz": 100.0, "mocap": {"rate_hz": 100.0}})
-    assert cfg.steps_per_control == 5 and cfg.control_dt_s == pytest.approx(0.01)
+    with pytest.raises(SimConfigError, match="control_rate_hz.*120.*physics_rate_hz=500"):
+        load_sim_config(overrides={"control_rate_hz": 120.0})
+    cfg = load_sim_config(overrides={"physics_rate_hz": 240.0, "control_rate_hz": 120.0, "mocap": {"rate_hz": 120.0}})
+    assert cfg.steps_per_control == 2 and cfg.control_dt_s == pytest.approx(1 / 120)
 
 
 @pytest.mark.parametrize("overrides, match", [
