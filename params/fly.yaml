@@ -4,7 +4,6 @@
     # The loop's physics, control, mocap and linearizer rates: params/timing.yaml.
     lower_drone: cf1                # the drone under the downwash; tracking metrics are about it
     upper_drone: cf2
-    backend: admm                   # admm | osqp (overrides params/mpc.yaml backend)
     linearizer:
       pose_max_age_s: 0.1           # a neighbour/self pose older than this makes the LinGP invalid
       interaction_radius_m: 1.0     # neighbours farther away get no term

@@ -5,7 +5,7 @@
   ros__parameters:
     # control_period_s: 1 / control_rate_hz of params/timing.yaml
     horizon: 20                   # prediction steps N
-    backend: admm                 # admm | osqp
+    backend: admm                 # admm | osqp: the QP solver of every LinMPC (nodes, lingp fly, lingp table)
     model:
       mass_kg: 0.027
       inertia_kgm2: [1.4e-5, 1.4e-5, 2.17e-5]   # body-frame diagonal Ixx, Iyy, Izz

@@ -83,7 +83,6 @@ class FlyParams:
 
     lower_drone: str = "cf1"
     upper_drone: str = "cf2"
-    backend: str = "admm"
     linearizer: LinearizerParams = LinearizerParams()
     controller: ControllerParams = ControllerParams()
     estimator: EstimatorParams = EstimatorParams()
@@ -92,8 +91,6 @@ class FlyParams:
     def __post_init__(self) -> None:
         if self.lower_drone == self.upper_drone:
             raise ParameterError(f"fly.upper_drone = {self.upper_drone!r}: expected a drone other than lower_drone")
-        if self.backend not in ("admm", "osqp"):
-            raise ParameterError(f"fly.backend = {self.backend!r}: expected 'admm' or 'osqp'")
 
 
 _NESTED = {"linearizer": LinearizerParams, "controller": ControllerParams, "estimator": EstimatorParams,

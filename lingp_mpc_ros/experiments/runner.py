@@ -182,7 +182,7 @@ def _make_controller(drone: str, role: str, gp_model, fly: FlyParams, mpc_params
                                       force_model=gp_model if variant == "fullgp" else None)
         # FullGP evaluates its own GP along the horizon: the LinGP stream is not its input.
         return DroneController(drone, core, "linmpc_lingp" if variant == "lingp" else "linmpc", fly.controller)
-    core = LinMpcController(mpc_params, backend=fly.backend)
+    core = LinMpcController(mpc_params)
     return DroneController(drone, core, "linmpc" if role == "linmpc" else "linmpc_lingp", fly.controller)
 
 

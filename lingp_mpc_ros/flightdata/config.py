@@ -75,7 +75,10 @@ class FlightDataParams:
 
     def polynomial(self, dataset: str) -> PwmBatteryPolynomial:
         """The PWM + battery polynomial of ``dataset`` (``"neural_swarm"`` or ``"nanobench"``)."""
-        coeffs = getattr(self, f"{dataset}_thrust_poly_g")
+        polynomials = {"neural_swarm": self.neural_swarm_thrust_poly_g, "nanobench": self.nanobench_thrust_poly_g}
+        if dataset not in polynomials:
+            raise ParameterError(f"flight_data: no thrust polynomial for dataset {dataset!r}; expected one of {sorted(polynomials)}")
+        coeffs = polynomials[dataset]
         return PwmBatteryPolynomial(*map(float, coeffs), vbat_ref_v=self.neural_swarm_vbat_ref_v)
 
 

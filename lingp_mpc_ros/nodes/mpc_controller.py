@@ -68,7 +68,7 @@ class MpcControllerNode(Node):
             if not getattr(self, name) >= 0.0:
                 raise ParameterError(f"mpc_controller: parameter {name}={getattr(self, name)!r}: expected >= 0 s")
         fly = load_fly_params()
-        mpc = LinMpcController(load_mpc_params(), backend=fly.backend)
+        mpc = LinMpcController(load_mpc_params())
         self.dt_s = mpc.params.control_period_s
         self.lingp_period_s = 1.0 / fly.linearizer.rate_hz
         self.core = DroneController(self.drone, mpc, controller if controller != "pid" else "linmpc", fly.controller)
@@ -98,7 +98,7 @@ class MpcControllerNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         # Only ends an input wait (lingp_wait_s, neighbour_wait_s: 0.2 s): a coarse timer keeps the wake-ups few.
         self.create_timer(0.05, self._check_wait)
-        self.get_logger().info(f"{self.drone}: {controller} (backend {fly.backend}, horizon {mpc.horizon}), waiting for a reference")
+        self.get_logger().info(f"{self.drone}: {controller} (backend {mpc.backend_name}, horizon {mpc.horizon}), waiting for a reference")
 
     # ------------------------------------------------------------ parameters
     @staticmethod
