@@ -90,6 +90,18 @@ def flatten(mapping: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     return flat
 
 
+def unflatten(flat: Mapping[str, Any]) -> dict[str, Any]:
+    """Nest ROS-style dotted parameter names back into mappings (the inverse of :func:`flatten`)."""
+    nested: dict[str, Any] = {}
+    for name, value in flat.items():
+        *parents, leaf = name.split(".")
+        block = nested
+        for part in parents:
+            block = block.setdefault(part, {})
+        block[leaf] = value
+    return nested
+
+
 def build_nested_dataclass(cls: type[T], values: Mapping[str, Any], where: str,
                            nested: Mapping[str, Any]) -> T:
     """Build a dataclass whose fields named in ``nested`` are themselves built from mappings.

@@ -1,6 +1,8 @@
 # The rclpy nodes of the graph (issue 6). Physics, models and algorithm parameters stay in
-# their own files (sim.yaml, mpc.yaml, gp.yaml, fly.yaml, planner.yaml); these are the
-# per-node wiring choices. One section per node name.
+# their own files (sim.yaml, mpc.yaml, gp.yaml, fly.yaml, planner.yaml, bo.yaml); these are the
+# per-node wiring choices. One section per node name. These values are also the nodes' defaults
+# (nodes/common.py declare_parameters): a node started without --params-file behaves as written
+# here; --params-file and -p name:=value override. The bridge's section is in bridge.yaml.
 /**/mpc_controller:          # one node per drone, in the drone's namespace (/cf1/mpc_controller)
   ros__parameters:
     drone: cf1                 # the drone this controller flies (one node per drone)
@@ -47,3 +49,29 @@
     lead_s: 0.5                # an episode starts this much sim time after its request (s)
     episode_timeout_s: 300.0   # wall time allowed to reach the episode's end in sim time (s)
     lingp_wait_s: 10.0         # wall time to wait for a valid /cfN/lingp of the newest model before flying (s)
+    cpus: ""                   # as /mpc_controller
+/bo_supervisor:              # Algorithm 1 over the graph; the BO itself (strategy, n_episodes, seed, ...) is in bo.yaml
+  ros__parameters:
+    episode_service: /bo/run_episode   # the episode runner's RunEpisode service
+    samples_topic: /bo/force_samples   # ForceSample of each episode; the lower drone's (fly.yaml lower_drone) are learned
+    model_topic: /gp/model     # where the refitted force GP is published ("" = do not publish)
+    service_timeout_s: 600.0   # wall time to wait for an episode's answer (s)
+    samples_wait_s: 2.0        # wall time to wait for the episode's samples after the answer (s)
+    summary_path: ""           # JSON of the run when done ("" = none)
+    cpus: ""                   # as /mpc_controller
+/recorder:
+  ros__parameters:
+    output: ""                 # .mcap path ("" = runs/<UTC timestamp>/run.mcap)
+    exclude: [""]              # topics not to record ([""] = none)
+    discovery_period_s: 0.2    # how often the graph is searched for new topics (wall s)
+    flush_period_s: 0.5        # longest time a received message stays only in memory (wall s)
+    callback_batch_period_s: 0.02  # as /gp_force_estimator
+    niceness: 0                # not niced: a starved recorder falls behind the writers' history and loses samples
+    cpus: ""                   # as /mpc_controller
+/replayer:
+  ros__parameters:
+    bag: ""                    # the .mcap file (required)
+    rate: 1.0                  # playback speed factor (2.0 = twice as fast)
+    topics: [""]               # only these topics ([""] = every recorded topic but /rosout, /parameter_events)
+    loop: false                # start again at the end
+    wait_for_subscribers_s: 3.0  # before the first message, wait up to this long (wall s) for a subscriber on every topic

@@ -17,7 +17,7 @@ so a run always starts at tick 0 whatever the start-up order; ``realtime``
 steps on a wall-clock timer. Bad commands are clamped or rejected by the simulator core;
 here they become throttled warnings naming the drone and the value.
 
-Parameters: see ``params/bridge.yaml``.
+Parameters: ``params/bridge.yaml`` (also their defaults); the rates are ``params/timing.yaml``'s.
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ from lingp_mpc_ros.interfaces import (
 )
 from lingp_mpc_ros.interfaces.cdr_state import encode_clock
 from lingp_mpc_ros.interfaces.fields import header, seconds_to_ns
-from lingp_mpc_ros.nodes.common import run_node
+from lingp_mpc_ros.nodes.common import declare_parameters, run_node
 from lingp_mpc_ros.errors import ParameterError
 from sim_bridge.commands import MotorCommand, SetpointCommand
 from sim_bridge.config import load_sim_config
@@ -56,17 +56,16 @@ PRESETS = ("", "paper", "realistic")
 class SimBridge(Node):
     def __init__(self, cli_args: list[str] | None = None) -> None:
         super().__init__("sim_bridge", cli_args=cli_args)
-        declare = lambda name, default: self.declare_parameter(name, default).value  # noqa: E731
-        self._sim_config = str(declare("sim_config", "sim.yaml"))
-        preset = str(declare("downwash_preset", ""))
-        rates = {name: float(declare(name, 0.0)) for name in ("physics_rate_hz", "control_rate_hz", "mocap_rate_hz")}
-        self._seed = int(declare("seed", 0))
-        self._mode = str(declare("mode", "lockstep"))
-        self._lockstep_timeout_s = float(declare("lockstep_timeout_s", 0.5))
-        gated = [n for n in declare("lockstep_drones", [""]) if n]
-        self._rtf = float(declare("real_time_factor", 1.0))
-        self._throttle_s = float(declare("warn_throttle_s", 1.0))
-        self._hover_start = bool(declare("hover_start", False))
+        p = declare_parameters(self, "bridge.yaml", "sim_bridge")
+        self._sim_config = str(p["sim_config"])
+        preset = str(p["downwash_preset"])
+        self._seed = int(p["seed"])
+        self._mode = str(p["mode"])
+        self._lockstep_timeout_s = float(p["lockstep_timeout_s"])
+        gated = [n for n in p["lockstep_drones"] if n]
+        self._rtf = float(p["real_time_factor"])
+        self._throttle_s = float(p["warn_throttle_s"])
+        self._hover_start = bool(p["hover_start"])
         if self._mode not in MODES:
             raise ParameterError(f"sim_bridge: parameter mode={self._mode!r}: expected one of {MODES}")
         if preset not in PRESETS:
@@ -75,15 +74,6 @@ class SimBridge(Node):
             if not value > 0.0:
                 raise ParameterError(f"sim_bridge: parameter {name}={value!r}: expected a positive number")
         overrides: dict = {"effects": {"downwash": {"preset": preset}}} if preset else {}
-        for name, value in rates.items():
-            if value < 0.0:
-                raise ParameterError(f"sim_bridge: parameter {name}={value!r}: expected > 0 Hz, or 0 for the value in {self._sim_config}")
-        if rates["physics_rate_hz"]:
-            overrides["physics_rate_hz"] = rates["physics_rate_hz"]
-        if rates["control_rate_hz"]:
-            overrides["control_rate_hz"] = rates["control_rate_hz"]
-        if rates["mocap_rate_hz"]:
-            overrides["mocap"] = {"rate_hz": rates["mocap_rate_hz"]}
         try:
             self.sim = SwarmSim(load_sim_config(self._sim_config, overrides))
         except SimBridgeError as exc:

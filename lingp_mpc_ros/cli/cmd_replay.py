@@ -8,7 +8,7 @@ import argparse
 def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("replay", help="republish an MCAP bag with the original timing and /clock")
     parser.add_argument("bag")
-    parser.add_argument("--rate", type=float, default=1.0, help="speed factor (default 1.0)")
+    parser.add_argument("--rate", type=float, default=None, help="speed factor (default: params/nodes.yaml /replayer rate)")
     parser.add_argument("--topics", nargs="+", default=None, help="only these topics")
     parser.add_argument("--loop", action="store_true", help="start again at the end")
     parser.set_defaults(func=run)
@@ -17,4 +17,4 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from lingp_mpc_ros.nodes.replayer import replay
 
-    return replay(args.bag, rate=args.rate, topics=args.topics, loop=args.loop)
+    return replay(args.bag, rate=args.rate, topics=args.topics, loop=args.loop or None)

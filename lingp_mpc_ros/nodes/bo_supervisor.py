@@ -16,11 +16,12 @@ An episode the runner fails (``success`` false: nothing to learn from) or does n
 stops the BO: its result is published as the runner gave it, the error is logged and
 written to the summary's ``error`` ("" when every episode was flown).
 
-Parameters (defaults: params/bo.yaml ``/bo_supervisor``; ROS parameters override):
-``strategy`` ("" = from the file), ``n_episodes`` / ``seed`` (-1 = from the file),
-``episode_service``, ``samples_topic``, ``lower_drone``, ``model_topic`` ("" = do not
-publish), ``service_timeout_s``, ``samples_wait_s``, ``summary_path`` (JSON of the run when
-done, "" = none).
+Parameters: every parameter of params/bo.yaml ``/bo_supervisor`` (``strategy``,
+``n_episodes``, ``seed``, ``region.min_m``, ...) and of params/nodes.yaml ``/bo_supervisor``
+(``episode_service``, ``samples_topic``, ``model_topic`` ("" = do not publish),
+``service_timeout_s``, ``samples_wait_s``, ``summary_path`` (JSON of the run when done, "" =
+none)), with those files' values as defaults; ROS parameters override. The lower drone is
+params/fly.yaml's ``lower_drone``.
 """
 
 from __future__ import annotations
@@ -38,11 +39,12 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
-from lingp_mpc_ros.bo import BoSupervisor, EpisodeOutcome, load_bo_params
-from lingp_mpc_ros.bo.bo_params import STRATEGIES
+from lingp_mpc_ros.bo import BoSupervisor, EpisodeOutcome
+from lingp_mpc_ros.bo.bo_params import bo_params_from_mapping
 from lingp_mpc_ros.errors import ParameterError
+from lingp_mpc_ros.experiments.fly_params import load_fly_params
 from lingp_mpc_ros.interfaces import fill_ros_message, gp_model_msg
-from lingp_mpc_ros.nodes.common import LATCHED_QOS, run_node, wait_until
+from lingp_mpc_ros.nodes.common import LATCHED_QOS, declare_parameters, run_node, wait_until
 
 #: Every sample and every result must arrive, also for a subscriber that joins late.
 RELIABLE_HISTORY_QOS = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE,
@@ -63,24 +65,16 @@ def samples_to_arrays(samples: list[tuple[str, np.ndarray, float]], drone: str) 
 class BoSupervisorNode(Node):
     def __init__(self) -> None:
         super().__init__("bo_supervisor")
-        params = load_bo_params()
-        strategy = str(self.declare_parameter("strategy", "").value)
-        n_episodes = int(self.declare_parameter("n_episodes", -1).value)
-        seed = int(self.declare_parameter("seed", -1).value)
-        if strategy and strategy not in STRATEGIES:
-            raise ParameterError(f"bo_supervisor: parameter strategy={strategy!r}: expected one of {STRATEGIES} or ''")
-        if n_episodes < -1 or seed < -1:
-            raise ParameterError(f"bo_supervisor: parameters n_episodes={n_episodes}, seed={seed}: expected >= 0 (-1 = from bo.yaml)")
-        params = dataclasses.replace(params, strategy=strategy or params.strategy,
-                                     n_episodes=params.n_episodes if n_episodes < 0 else n_episodes,
-                                     seed=params.seed if seed < 0 else seed)
-        self.service_name = str(self.declare_parameter("episode_service", "/bo/run_episode").value)
-        samples_topic = str(self.declare_parameter("samples_topic", "/bo/force_samples").value)
-        self.lower_drone = str(self.declare_parameter("lower_drone", "cf1").value)
-        model_topic = str(self.declare_parameter("model_topic", "/gp/model").value)
-        self.service_timeout_s = float(self.declare_parameter("service_timeout_s", 600.0).value)
-        self.samples_wait_s = float(self.declare_parameter("samples_wait_s", 2.0).value)
-        self.summary_path = str(self.declare_parameter("summary_path", "").value)
+        bo = declare_parameters(self, "bo.yaml", "bo_supervisor")
+        params = bo_params_from_mapping(bo.nested(), bo.where)
+        p = declare_parameters(self, "nodes.yaml", "bo_supervisor")
+        self.service_name = str(p["episode_service"])
+        samples_topic = str(p["samples_topic"])
+        self.lower_drone = load_fly_params().lower_drone
+        model_topic = str(p["model_topic"])
+        self.service_timeout_s = float(p["service_timeout_s"])
+        self.samples_wait_s = float(p["samples_wait_s"])
+        self.summary_path = str(p["summary_path"])
         for name in ("service_timeout_s", "samples_wait_s"):
             if not getattr(self, name) > 0:
                 raise ParameterError(f"bo_supervisor: parameter {name}={getattr(self, name)!r}: expected > 0 s")

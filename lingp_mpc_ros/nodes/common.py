@@ -10,7 +10,7 @@ import os
 import signal
 import sys
 import time
-from typing import Callable, Iterator, Sequence
+from typing import Any, Callable, Iterator, Mapping, Sequence
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
@@ -21,6 +21,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from lingp_mpc_ros.errors import LingpError, ParameterError
 from lingp_mpc_ros.nodes.lean_executor import LeanExecutor
+from lingp_mpc_ros.params import flatten, node_params, unflatten
 
 
 #: Topics every node has; not data of the experiment (not replayed, not awaited in the recorder).
@@ -70,6 +71,48 @@ def qos_matching_publishers(node: Node, topic: str, depth: int = 1000) -> QoSPro
     )
 
 
+#: Parameters that take any type: ``cpus: 1`` in a YAML file or ``-p cpus:=1`` arrive as integers.
+DYNAMICALLY_TYPED = frozenset({"cpus"})
+
+
+class NodeParameters(dict):
+    """A node's parameter values in effect, by dotted name; a name its file lacks is an error naming the file."""
+
+    def __init__(self, values: dict[str, Any], where: str) -> None:
+        super().__init__(values)
+        self.where = where
+
+    def __missing__(self, name: str) -> Any:
+        raise ParameterError(f"{self.where}: no parameter {name!r}; the node's defaults are that file's values")
+
+    def nested(self) -> dict[str, Any]:
+        """The values as nested mappings (``ros__parameters`` layout), e.g. for a config dataclass builder."""
+        return unflatten(self)
+
+
+def declare_parameters(node: Node, file: str, section: str, defaults: Mapping[str, Any] | None = None) -> NodeParameters:
+    """Declare every parameter of ``section`` in ``params/<file>`` on ``node``, the file's values as defaults.
+
+    The one way a node of this package gets its parameters: a node started without
+    ``--params-file`` behaves as the file says, ``--params-file`` and ``-p name:=value`` override
+    as usual. Nested mappings become dotted names (``region.min_m``). ``defaults`` replaces
+    single file values (a caller's own arguments, e.g. ``lingp replay --rate``; None = keep
+    the file's). Returns the values in effect.
+    """
+    where = f"{file}:/{section}"
+    values = flatten(node_params(file, section))
+    given = {name: value for name, value in (defaults or {}).items() if value is not None}
+    unknown = sorted(set(given) - set(values))
+    if unknown:
+        raise ParameterError(f"{where}: no parameter(s) {unknown} to take a caller's default; it has {sorted(values)}")
+    values.update(given)
+    declared = {}
+    for name, default in values.items():
+        descriptor = ParameterDescriptor(dynamic_typing=name in DYNAMICALLY_TYPED)
+        declared[name] = node.declare_parameter(name, default, descriptor).value
+    return NodeParameters(declared, where)
+
+
 @dataclasses.dataclass(frozen=True)
 class BackgroundSettings:
     """How a node off the lockstep's critical path (recorder, estimator, mission) is run.
@@ -93,16 +136,14 @@ class BackgroundSettings:
     niceness: int
 
 
-def declare_background(node: Node) -> BackgroundSettings:
-    """Declare and check the parameters ``callback_batch_period_s`` and ``niceness`` of ``node``."""
-    settings = BackgroundSettings(float(node.declare_parameter("callback_batch_period_s", 0.02).value),
-                                  int(node.declare_parameter("niceness", 0).value))
-    name = node.get_name()
+def background_settings(params: NodeParameters) -> BackgroundSettings:
+    """The checked ``callback_batch_period_s`` and ``niceness`` of a node's parameters (:func:`declare_parameters`)."""
+    settings = BackgroundSettings(float(params["callback_batch_period_s"]), int(params["niceness"]))
     if not settings.batch_period_s >= 0.0:
-        raise ParameterError(f"{name}: parameter callback_batch_period_s={settings.batch_period_s!r}: "
+        raise ParameterError(f"{params.where}: parameter callback_batch_period_s={settings.batch_period_s!r}: "
                              "expected >= 0 s (0 = wake for every message)")
     if not 0 <= settings.niceness <= 19:
-        raise ParameterError(f"{name}: parameter niceness={settings.niceness!r}: expected 0..19 (0 = unchanged)")
+        raise ParameterError(f"{params.where}: parameter niceness={settings.niceness!r}: expected 0..19 (0 = unchanged)")
     return settings
 
 
@@ -123,17 +164,18 @@ def parse_cpus(text: str, field: str = "cpus") -> frozenset[int]:
 
 
 def pin_process(*nodes: Node) -> None:
-    """Declare ``cpus`` (taskset list, "" = any core) on each node and restrict this process to those cores.
+    """Restrict this process to the cores of the nodes' ``cpus`` parameter (taskset list, "" = any core).
 
     E.g. the lockstep's process on a core of its own, spared the migrations and cache misses of
     sharing every core with every process. Nodes that share a process
-    (:mod:`~lingp_mpc_ros.nodes.container`) must not ask for different cores.
+    (:mod:`~lingp_mpc_ros.nodes.container`) must not ask for different cores. Every node of this
+    package has ``cpus`` in its params file; a node without the parameter does not pin.
     """
     wanted = {}
     for node in nodes:
-        # Dynamically typed: `cpus: 1` in a YAML file or `-p cpus:=1` arrive as integers.
-        value = node.declare_parameter("cpus", "", ParameterDescriptor(dynamic_typing=True)).value
-        cores = parse_cpus(str(value), f"{node.get_name()}.cpus")
+        if not node.has_parameter("cpus"):
+            continue
+        cores = parse_cpus(str(node.get_parameter("cpus").value), f"{node.get_name()}.cpus")
         if cores:
             wanted[node.get_fully_qualified_name()] = cores
     if len(set(wanted.values())) > 1:
@@ -251,7 +293,7 @@ def run_nodes(make_nodes: Sequence[Callable[[], Node]], args: Sequence[str] | No
     e.g., the recorder always writes its MCAP summary. The nodes are spun by one
     :class:`~lingp_mpc_ros.nodes.lean_executor.LeanExecutor`; ``threads > 1`` spins rclpy's
     multi-threaded executor instead (for services that wait on background work); a node with
-    ``background`` settings (:func:`declare_background`, alone in its process) is spun with
+    ``background`` settings (:func:`background_settings`, alone in its process) is spun with
     them. Every node gets the ``cpus`` parameter (:func:`pin_process`). Signals stop the spin
     between two callbacks (:class:`StopOnSignals`).
 

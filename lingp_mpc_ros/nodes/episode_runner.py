@@ -71,7 +71,7 @@ from lingp_mpc_ros.interfaces import (
 from lingp_mpc_ros.interfaces.cdr_state import decode_pose_stamped, stamp_of
 from lingp_mpc_ros.interfaces.fields import header
 from lingp_mpc_ros.nodes.bo_supervisor import RELIABLE_HISTORY_QOS
-from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, run_node
+from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, declare_parameters, run_node
 from lingp_mpc_ros.nodes.lean_executor import poll_until
 from lingp_mpc_ros.planning import load_planner_params
 
@@ -111,14 +111,15 @@ class _Recording:
 class EpisodeRunnerNode(Node):
     def __init__(self) -> None:
         super().__init__("episode_runner")
-        service = str(self.declare_parameter("episode_service", "/bo/run_episode").value)
-        samples_topic = str(self.declare_parameter("samples_topic", "/bo/force_samples").value)
-        model_topic = str(self.declare_parameter("model_topic", "/gp/model").value)
-        planner_config = str(self.declare_parameter("planner_config", "").value)
-        self.transition_s = float(self.declare_parameter("transition_s", 2.0).value)
-        self.lead_s = float(self.declare_parameter("lead_s", 0.5).value)
-        self.episode_timeout_s = float(self.declare_parameter("episode_timeout_s", 300.0).value)
-        self.lingp_wait_s = float(self.declare_parameter("lingp_wait_s", 10.0).value)
+        p = declare_parameters(self, "nodes.yaml", "episode_runner")
+        service = str(p["episode_service"])
+        samples_topic = str(p["samples_topic"])
+        model_topic = str(p["model_topic"])
+        planner_config = str(p["planner_config"])
+        self.transition_s = float(p["transition_s"])
+        self.lead_s = float(p["lead_s"])
+        self.episode_timeout_s = float(p["episode_timeout_s"])
+        self.lingp_wait_s = float(p["lingp_wait_s"])
         for name in ("transition_s", "lead_s", "episode_timeout_s", "lingp_wait_s"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):

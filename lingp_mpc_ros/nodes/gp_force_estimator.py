@@ -45,7 +45,9 @@ from lingp_mpc_ros.gp.model import GPModel
 from lingp_mpc_ros.gp.training import fit_force_model
 from lingp_mpc_ros.interfaces import fill_ros_message, gp_model_msg, motor_command_from_msg, odometry_from_raw
 from lingp_mpc_ros.interfaces.cdr_state import decode_pose_stamped
-from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, declare_background, run_node, wait_until
+from lingp_mpc_ros.nodes.common import (
+    LATCHED_QOS, LOCKSTEP_QOS, background_settings, declare_parameters, run_node, wait_until,
+)
 
 #: Sim time (s) every stream must be read past ``until_s`` before a refit up to it: the samples
 #: at ``until_s`` need the derivative window (savgol_window_s / 2) and the neighbour's next
@@ -56,11 +58,12 @@ REFIT_MARGIN_S = 0.2
 class GpForceEstimatorNode(Node):
     def __init__(self) -> None:
         super().__init__("gp_force_estimator")
-        self.drones = [d for d in self.declare_parameter("drones", ["cf1", "cf2"]).value if d]
-        initial_model = str(self.declare_parameter("initial_model", "").value)
-        self.refit_period_s = float(self.declare_parameter("refit_period_s", 0.0).value)
-        self.refit_data_wait_s = float(self.declare_parameter("refit_data_wait_s", 10.0).value)
-        self.background = declare_background(self)
+        p = declare_parameters(self, "nodes.yaml", "gp_force_estimator")
+        self.drones = [d for d in p["drones"] if d]
+        initial_model = str(p["initial_model"])
+        self.refit_period_s = float(p["refit_period_s"])
+        self.refit_data_wait_s = float(p["refit_data_wait_s"])
+        self.background = background_settings(p)
         if not self.refit_period_s >= 0.0:
             raise ParameterError(f"gp_force_estimator: parameter refit_period_s={self.refit_period_s!r}: expected >= 0 s (0 = only on /gp/refit)")
         if not (math.isfinite(self.refit_data_wait_s) and self.refit_data_wait_s > 0.0):

@@ -32,15 +32,16 @@ from lingp_mpc_ros.experiments.fly_params import load_fly_params
 from lingp_mpc_ros.experiments.linearizer import LinearizerCore
 from lingp_mpc_ros.interfaces import fill_ros_message, gp_model_from_msg, lingp_msg
 from lingp_mpc_ros.interfaces.cdr_state import decode_odometry
-from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, run_node
+from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, declare_parameters, run_node
 
 
 class LinearizerNode(Node):
     def __init__(self, cli_args: list[str] | None = None) -> None:
         super().__init__("linearizer", cli_args=cli_args)
-        self.drones = [d for d in self.declare_parameter("drones", ["cf1", "cf2"]).value if d]
-        self.controlled = [d for d in self.declare_parameter("controlled", ["cf1"]).value if d]
-        self.publish_without_model = bool(self.declare_parameter("publish_without_model", True).value)
+        p = declare_parameters(self, "nodes.yaml", "linearizer")
+        self.drones = [d for d in p["drones"] if d]
+        self.controlled = [d for d in p["controlled"] if d]
+        self.publish_without_model = bool(p["publish_without_model"])
         missing = set(self.controlled) - set(self.drones)
         if missing:
             raise ParameterError(f"linearizer: parameter controlled has {sorted(missing)}, which are not in drones={self.drones}")

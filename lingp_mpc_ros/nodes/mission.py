@@ -39,7 +39,7 @@ from lingp_mpc_ros.experiments.plans import collect_plan, swap_plan
 from lingp_mpc_ros.interfaces import fill_ros_message, trajectory_reference_msg
 from lingp_mpc_ros.interfaces.cdr_state import decode_odometry
 from lingp_mpc_ros.nodes.common import (
-    INFRASTRUCTURE_TOPICS, LATCHED_QOS, StopOnSignals, declare_background, pin_process, spin_until,
+    INFRASTRUCTURE_TOPICS, LATCHED_QOS, StopOnSignals, background_settings, declare_parameters, pin_process, spin_until,
 )
 from lingp_mpc_ros.planning import load_planner_params
 
@@ -47,14 +47,15 @@ from lingp_mpc_ros.planning import load_planner_params
 class MissionNode(Node):
     def __init__(self) -> None:
         super().__init__("mission")
-        self.phases = [Phase.parse(p) for p in self.declare_parameter("phases", ["collect"]).value if p]
-        self.dz_m = float(self.declare_parameter("dz_m", 0.3).value)
-        self.transition_s = float(self.declare_parameter("transition_s", 3.0).value)
-        self.lead_s = float(self.declare_parameter("lead_s", 0.5).value)
-        self.refit_after_collect = bool(self.declare_parameter("refit_after_collect", True).value)
-        self.recorder_node = str(self.declare_parameter("recorder_node", "recorder").value)
-        self.recorder_wait_s = float(self.declare_parameter("recorder_wait_s", 30.0).value)
-        self.background = declare_background(self)
+        params = declare_parameters(self, "nodes.yaml", "mission")
+        self.phases = [Phase.parse(p) for p in params["phases"] if p]
+        self.dz_m = float(params["dz_m"])
+        self.transition_s = float(params["transition_s"])
+        self.lead_s = float(params["lead_s"])
+        self.refit_after_collect = bool(params["refit_after_collect"])
+        self.recorder_node = str(params["recorder_node"])
+        self.recorder_wait_s = float(params["recorder_wait_s"])
+        self.background = background_settings(params)
         if not self.phases:
             raise ParameterError("mission: parameter phases is empty; expected e.g. ['collect', 'swap:linmpc']")
         for name, value in (("transition_s", self.transition_s), ("lead_s", self.lead_s)):

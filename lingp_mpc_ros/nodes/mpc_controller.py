@@ -49,7 +49,7 @@ from lingp_mpc_ros.interfaces import (
     state_from_raw_odometry, status_msg, trajectory_reference_from_msg,
 )
 from lingp_mpc_ros.interfaces.cdr_state import stamp_of
-from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, run_node
+from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, declare_parameters, run_node
 
 ALL_CONTROLLERS = CONTROLLERS + ("pid",)
 
@@ -57,12 +57,13 @@ ALL_CONTROLLERS = CONTROLLERS + ("pid",)
 class MpcControllerNode(Node):
     def __init__(self, cli_args: list[str] | None = None) -> None:
         super().__init__("mpc_controller", cli_args=cli_args)
-        self.drone = str(self.declare_parameter("drone", "cf1").value)
-        self.neighbour = str(self.declare_parameter("neighbour", "cf2").value) or None
-        controller = str(self.declare_parameter("controller", "linmpc_lingp").value)
-        self.lingp_wait_s = float(self.declare_parameter("lingp_wait_s", 0.2).value)
-        self.neighbour_wait_s = float(self.declare_parameter("neighbour_wait_s", 0.2).value)
-        self.startup_wait_s = float(self.declare_parameter("startup_wait_s", 5.0).value)
+        p = declare_parameters(self, "nodes.yaml", "mpc_controller")
+        self.drone = str(p["drone"])
+        self.neighbour = str(p["neighbour"]) or None
+        controller = str(p["controller"])
+        self.lingp_wait_s = float(p["lingp_wait_s"])
+        self.neighbour_wait_s = float(p["neighbour_wait_s"])
+        self.startup_wait_s = float(p["startup_wait_s"])
         self._check_controller(controller)
         for name in ("lingp_wait_s", "neighbour_wait_s", "startup_wait_s"):
             if not getattr(self, name) >= 0.0:

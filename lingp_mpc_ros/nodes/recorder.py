@@ -7,8 +7,8 @@ is closed and handed to the OS every ``flush_period_s``: a SIGKILLed recorder lo
 most that much; SIGINT/SIGTERM first store what has already been delivered (up to
 ``DRAIN_ON_STOP_S``), then close the file with its summary.
 
-Parameters
-----------
+Parameters (defaults: params/nodes.yaml ``/recorder``)
+------------------------------------------------------
 output : str
     Output ``.mcap`` path; default ``runs/<UTC timestamp>/run.mcap``.
 exclude : string[]
@@ -34,7 +34,9 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 
 from lingp_mpc_ros.bag import BagWriter
-from lingp_mpc_ros.nodes.common import declare_background, import_message_type, qos_matching_publishers, run_node
+from lingp_mpc_ros.nodes.common import (
+    background_settings, declare_parameters, import_message_type, qos_matching_publishers, run_node,
+)
 from lingp_mpc_ros.errors import ParameterError
 
 
@@ -45,11 +47,12 @@ def default_output_path() -> str:
 class Recorder(Node):
     def __init__(self) -> None:
         super().__init__("recorder")
-        output = self.declare_parameter("output", "").value or default_output_path()
-        self._exclude = set(self.declare_parameter("exclude", [""]).value) - {""}
-        discovery_period_s = float(self.declare_parameter("discovery_period_s", 0.2).value)
-        flush_period_s = float(self.declare_parameter("flush_period_s", 0.5).value)
-        self.background = declare_background(self)
+        p = declare_parameters(self, "nodes.yaml", "recorder")
+        output = p["output"] or default_output_path()
+        self._exclude = set(p["exclude"]) - {""}
+        discovery_period_s = float(p["discovery_period_s"])
+        flush_period_s = float(p["flush_period_s"])
+        self.background = background_settings(p)
         for name, value in (("discovery_period_s", discovery_period_s), ("flush_period_s", flush_period_s)):
             if not value > 0.0:
                 raise ParameterError(f"recorder: parameter {name}={value!r}: expected a positive number of seconds")

@@ -5,8 +5,8 @@ log time, so nodes with ``use_sim_time`` run on the bag's clock; a ``/clock`` to
 the bag is replayed as it is instead. ``/rosout`` and ``/parameter_events`` of the
 recorded graph are not replayed unless asked for by ``topics``.
 
-Parameters
-----------
+Parameters (defaults: params/nodes.yaml ``/replayer``)
+------------------------------------------------------
 bag : str
     The ``.mcap`` file.
 rate : float
@@ -37,7 +37,7 @@ from rosgraph_msgs.msg import Clock
 
 from lingp_mpc_ros.bag import BagMessage, bag_info, read_messages
 from lingp_mpc_ros.errors import LingpError, ParameterError
-from lingp_mpc_ros.nodes.common import INFRASTRUCTURE_TOPICS, StopOnSignals, import_message_type
+from lingp_mpc_ros.nodes.common import INFRASTRUCTURE_TOPICS, StopOnSignals, declare_parameters, import_message_type
 
 # Sleep until this close to a message's time, then busy-wait: on these VMs time.sleep
 # overshoots by 0.2 ms typically and by up to ~8 ms at times (measured), while a busy-wait
@@ -75,11 +75,14 @@ def _sleep_until(deadline: float) -> None:
 class Replayer(Node):
     def __init__(self, bag: str | None = None, rate: float | None = None, topics: Sequence[str] | None = None, loop: bool | None = None) -> None:
         super().__init__("replayer")
-        self.bag_path = self.declare_parameter("bag", bag or "").value
-        self.rate = float(self.declare_parameter("rate", 1.0 if rate is None else rate).value)
-        chosen = list(self.declare_parameter("topics", list(topics or [""])).value)
-        self.loop = bool(self.declare_parameter("loop", bool(loop)).value)
-        self.wait_for_subscribers_s = float(self.declare_parameter("wait_for_subscribers_s", 3.0).value)
+        # The arguments (None = params/nodes.yaml's) are defaults: -p still overrides them.
+        p = declare_parameters(self, "nodes.yaml", "replayer",
+                               {"bag": bag, "rate": rate, "topics": list(topics) if topics else None, "loop": loop})
+        self.bag_path = p["bag"]
+        self.rate = float(p["rate"])
+        chosen = list(p["topics"])
+        self.loop = bool(p["loop"])
+        self.wait_for_subscribers_s = float(p["wait_for_subscribers_s"])
         if not self.bag_path:
             raise ParameterError("replayer: parameter bag='': expected the path of an .mcap file")
         if not self.rate > 0.0:
@@ -131,8 +134,9 @@ class Replayer(Node):
                 return
 
 
-def replay(bag: str, rate: float = 1.0, topics: Sequence[str] | None = None, loop: bool = False, args: Sequence[str] | None = None) -> int:
-    """Replay ``bag`` in this process (used by ``lingp replay`` and the ``replayer`` executable)."""
+def replay(bag: str | None, rate: float | None = None, topics: Sequence[str] | None = None, loop: bool | None = None,
+           args: Sequence[str] | None = None) -> int:
+    """Replay ``bag`` in this process (used by ``lingp replay`` and the ``replayer`` executable); None = params/nodes.yaml's."""
     rclpy.init(args=list(args) if args is not None else None, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     with StopOnSignals() as stop:
@@ -154,7 +158,7 @@ def main(args: list[str] | None = None) -> int:
     import sys
 
     try:
-        return replay(bag="", args=sys.argv if args is None else args)
+        return replay(bag=None, args=sys.argv if args is None else args)
     except LingpError as exc:
         print(f"replayer: error: {exc}", file=sys.stderr)
         return 2
