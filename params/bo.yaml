@@ -29,7 +29,12 @@
       restarts: 0
       seed: 0
       max_iter: 100
+      jitter: 1.0e-8
       max_opt_points: 400
       exact_likelihood_max_points: 1000   # one or two episodes: hyper-parameters from the exact likelihood (gp.yaml)
       min_points: 5
+      log_lengthscale_bounds: [-5.0, 2.0]   # ln m
+      log_variance_bounds: [-16.0, 0.0]     # ln N^2
+      log_alpha_bounds: [-3.0, 5.0]
+      log_noise_bounds: [-20.0, 0.0]        # ln N^2
       output_component: 2

@@ -161,6 +161,10 @@ _NESTED = {
 }
 
 
+#: Keys of params/mpc.yaml that derive from params/timing.yaml.
+TIMING_KEYS = {"control_period_s": "control_period_s"}
+
+
 def mpc_params_from_mapping(values: Mapping[str, Any], where: str) -> MpcParams:
     """Build :class:`MpcParams` from a (nested) ``ros__parameters`` mapping."""
     return build_nested_dataclass(MpcParams, values, where, _NESTED)
@@ -170,5 +174,4 @@ def load_mpc_params(path: str | os.PathLike = "mpc.yaml", node_name: str = "mpc_
     """Read :class:`MpcParams` from a params file (default params/mpc.yaml, node /mpc_controller);
     ``control_period_s`` is params/timing.yaml's control period."""
     where = f"{path}:/{node_name.lstrip('/')}"
-    values = load_timing().fill(node_params(path, node_name), {"control_period_s": "control_period_s"}, where)
-    return mpc_params_from_mapping(values, where)
+    return mpc_params_from_mapping(load_timing().fill(node_params(path, node_name), TIMING_KEYS, where), where)

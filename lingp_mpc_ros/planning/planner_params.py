@@ -77,6 +77,10 @@ class PlannerParams:
         _check_nonnegative("PlannerParams", self, ("control_period_s",), ("control_period_s",))
 
 
+#: Keys of params/planner.yaml that derive from params/timing.yaml.
+TIMING_KEYS = {"control_period_s": "control_period_s"}
+
+
 def planner_params_from_mapping(values: Mapping[str, Any], where: str) -> PlannerParams:
     """Build :class:`PlannerParams` from a (nested) ``ros__parameters`` mapping."""
     return build_nested_dataclass(PlannerParams, values, where, {"swap": SwapParams, "pass_through": PassThroughParams})
@@ -86,5 +90,4 @@ def load_planner_params(path: str | os.PathLike = "planner.yaml", node_name: str
     """Read :class:`PlannerParams` (default params/planner.yaml, node /planner); ``control_period_s``
     is params/timing.yaml's control period."""
     where = f"{path}:/{node_name.lstrip('/')}"
-    values = load_timing().fill(node_params(path, node_name), {"control_period_s": "control_period_s"}, where)
-    return planner_params_from_mapping(values, where)
+    return planner_params_from_mapping(load_timing().fill(node_params(path, node_name), TIMING_KEYS, where), where)

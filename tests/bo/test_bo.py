@@ -19,7 +19,6 @@ from lingp_mpc_ros.bo import (
     RegionParams,
     beta_schedule,
     candidate_grid,
-    load_bo_params,
     run_episodes,
     select_ucb,
 )
@@ -28,10 +27,6 @@ from lingp_mpc_ros.gp import GPConfig, fit_gp
 
 sys.path.insert(0, str(Path(__file__).parent))
 from synthetic import evaluate, make_episode, true_force_z_n  # noqa: E402
-
-
-def test_yaml_matches_dataclass_defaults():
-    assert load_bo_params() == BoParams()
 
 
 def test_bad_parameters_are_named():

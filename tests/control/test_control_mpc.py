@@ -20,10 +20,6 @@ from lingp_mpc_ros.model import rk4_step
 BACKENDS = ("admm", "osqp")
 
 
-def test_yaml_matches_dataclass_defaults():
-    assert load_mpc_params() == MpcParams()
-
-
 def test_bad_backend_is_named():
     with pytest.raises(ParameterError, match="backend"):
         dataclasses.replace(MpcParams(), backend="cvx")

@@ -10,16 +10,11 @@ from lingp_mpc_ros.model import (
     discretize_hover,
     discretize_zoh,
     hover_jacobians,
-    load_quadrotor_params,
     rk4_step,
     state_derivative,
 )
 
 PARAMS = QuadrotorParams()
-
-
-def test_yaml_matches_dataclass_defaults():
-    assert load_quadrotor_params() == QuadrotorParams()
 
 
 def test_hover_is_an_equilibrium():

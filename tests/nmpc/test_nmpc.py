@@ -10,7 +10,7 @@ import pytest
 from lingp_mpc_ros.control import LinMpcController, load_mpc_params
 from lingp_mpc_ros.control.nmpc import NonlinearMpcController
 from lingp_mpc_ros.control.nmpc_dynamics import BatchDynamics
-from lingp_mpc_ros.control.nmpc_params import NmpcParams, SqpSettings, load_nmpc_params
+from lingp_mpc_ros.control.nmpc_params import NmpcParams, SqpSettings
 from lingp_mpc_ros.control.problem import StepData
 from lingp_mpc_ros.errors import ParameterError
 from lingp_mpc_ros.gp import GPModel, SquaredExponential, linearize
@@ -38,8 +38,7 @@ def _hover_ref(z=1.0, horizon=N):
     return ref
 
 
-def test_yaml_matches_defaults_and_bad_variant_is_named():
-    assert load_nmpc_params() == NmpcParams()
+def test_bad_variant_is_named():
     with pytest.raises(ParameterError, match="variant"):
         NmpcParams(variant="ipopt")
 

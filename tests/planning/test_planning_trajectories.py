@@ -10,15 +10,10 @@ from lingp_mpc_ros.planning import (
     PiecewiseTrajectory,
     PlannerParams,
     SwapParams,
-    load_planner_params,
     plan_pass_through,
     plan_swap,
     quintic_coefficients,
 )
-
-
-def test_yaml_matches_dataclass_defaults():
-    assert load_planner_params() == PlannerParams()
 
 
 def test_quintic_meets_general_boundary_conditions():

@@ -69,12 +69,6 @@ def test_heterogeneous_swarm_from_params():
     assert [d.params.mass_kg for d in cfg.drones] == [0.032, 0.067, 0.03]
 
 
-def test_dataclass_defaults_match_params_file():
-    from sim_bridge.config import EffectsParams, FailsafeParams, MocapParams
-
-    cfg = load_sim_config()
-    assert cfg.effects == EffectsParams()
-    assert cfg.mocap == MocapParams()
-    assert cfg.failsafe == FailsafeParams()
-    assert cfg.onboard_pid == PidGains()
-    assert cfg.drones[0].params == DroneParams()  # cf1 is the cf2x model
+def test_drone_defaults_are_the_cf2x_model_of_the_params_file():
+    # The rest of SimConfig: tests/foundation/test_params_defaults.py.
+    assert load_sim_config().drones[0].params == DroneParams()  # cf1 is the cf2x model
