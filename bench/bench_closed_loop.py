@@ -61,7 +61,8 @@ def main() -> None:
     args = ap.parse_args()
 
     fly = load_fly_params()
-    plan = swap_plan(load_planner_params(), 0.3, fly.lower_drone, fly.upper_drone)
+    planner = load_planner_params()
+    plan = swap_plan(planner, planner.swap.dz_m, fly.lower_drone, fly.upper_drone)
     with tempfile.TemporaryDirectory() as tmp:
         if args.gp:
             model = GPModel.load(args.gp)

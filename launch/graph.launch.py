@@ -10,6 +10,8 @@ Arguments: preset (realistic|paper), seed, dz, bag (output .mcap path).
 
 import os
 
+import yaml
+
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument
@@ -26,10 +28,12 @@ def generate_launch_description() -> LaunchDescription:
     seed = LaunchConfiguration("seed")
     dz = LaunchConfiguration("dz")
     bag = LaunchConfiguration("bag")
+    with open(os.path.join(params, "planner.yaml"), encoding="utf-8") as stream:  # the swap's default height difference
+        swap_dz_m = yaml.safe_load(stream)["/planner"]["ros__parameters"]["swap"]["dz_m"]
     return LaunchDescription([
         DeclareLaunchArgument("preset", default_value="realistic", description="downwash model: realistic | paper"),
         DeclareLaunchArgument("seed", default_value="0"),
-        DeclareLaunchArgument("dz", default_value="0.3", description="height difference of the swap [m]"),
+        DeclareLaunchArgument("dz", default_value=str(swap_dz_m), description="height difference of the swap [m]"),
         DeclareLaunchArgument("bag", default_value="run.mcap", description="recorder output"),
         Node(package=PACKAGE, executable="recorder", name="recorder",
              parameters=[{"output": bag, "use_sim_time": True}]),
@@ -42,5 +46,5 @@ def generate_launch_description() -> LaunchDescription:
              parameters=[nodes_yaml, {"drone": "cf1", "neighbour": "cf2"}]),
         Node(package=PACKAGE, executable="mpc_controller", name="mpc_controller", namespace="cf2",
              parameters=[nodes_yaml, {"drone": "cf2", "neighbour": "", "controller": "pid"}]),
-        Node(package=PACKAGE, executable="mission", name="mission", parameters=[nodes_yaml, {"dz_m": dz}]),
+        Node(package=PACKAGE, executable="mission", name="mission", parameters=[nodes_yaml, {"swap.dz_m": dz}]),
     ])

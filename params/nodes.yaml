@@ -27,10 +27,9 @@
     callback_batch_period_s: 0.02  # off the lockstep's critical path: wake at most this often (wall s), take all that arrived (0 = every message)
     niceness: 10               # added to the process's nice value (0..19): the bridge and the controllers get the CPU first
     cpus: ""                   # as /mpc_controller
-/mission:
+/mission:                    # also takes planner.yaml's section (-p swap.dz_m:=0.4: the swaps' height difference)
   ros__parameters:
     phases: [collect, "swap:linmpc", "swap:linmpc_lingp"]   # kind[:controller of the lower drone], flown in order
-    dz_m: 0.3                  # height difference of the swaps
     transition_s: 3.0          # minimum-jerk move from where the drones are to each plan's start
     lead_s: 0.5                # a phase starts this much sim time after it is announced
     refit_after_collect: true  # call /gp/refit after a collect phase and wait for the model

@@ -24,7 +24,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("demo", help="the main job: collect, fit the GP, fly the swap with and without it")
     parser.add_argument("--preset", choices=["paper", "realistic"], default="realistic", help="downwash model of the simulator")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--dz", type=float, default=0.3, help="height difference of the swap [m]")
+    parser.add_argument("--dz", type=float, default=None, help="height difference of the swap [m] (default: params/planner.yaml swap.dz_m)")
     parser.add_argument("--out", default="runs", help="parent folder of the run folder")
     parser.add_argument("--timeout", type=float, default=170.0, help="wall-clock limit of the mission [s]")
     parser.set_defaults(func=run)
@@ -35,8 +35,10 @@ def run(args: argparse.Namespace) -> int:
     from lingp_mpc_ros.experiments.graph_report import phase_reports, plot_z_tracking, summary_table
     from lingp_mpc_ros.launcher import Launcher, group_into_processes, process_layout, ros_args
     from lingp_mpc_ros.params import params_dir
+    from lingp_mpc_ros.planning import load_planner_params
 
     fly = load_fly_params()
+    dz_m = load_planner_params().swap.dz_m if args.dz is None else args.dz
     lower, upper = fly.lower_drone, fly.upper_drone
     run_dir = Path(args.out) / datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
     bag = run_dir / "run.mcap"
@@ -61,12 +63,12 @@ def run(args: argparse.Namespace) -> int:
         # params/layout.yaml: the lockstep's nodes share one process by default.
         for name, (exe, node_args) in group_into_processes(nodes, process_layout()).items():
             launch.start(name, exe, *node_args)
-        mission = launch.start("mission", "mission", *ros_args([nodes_yaml], {"dz_m": args.dz}))
+        mission = launch.start("mission", "mission", *ros_args([nodes_yaml], {"swap.dz_m": dz_m}))
         code = launch.wait(mission, args.timeout)
         if code != 0:
             raise LingpError(f"the mission failed (exit code {code}); see {mission.log_path}")
     reports = phase_reports(bag, lower)
     print(summary_table(reports))
-    png = plot_z_tracking(reports, run_dir / "z_tracking.png", f"swap at dz = {args.dz} m, preset {args.preset}, seed {args.seed}")
+    png = plot_z_tracking(reports, run_dir / "z_tracking.png", f"swap at dz = {dz_m} m, preset {args.preset}, seed {args.seed}")
     print(f"bag: {bag}\nplot: {png}\nwall time: {time.monotonic() - started:.1f} s")
     return 0

@@ -25,17 +25,19 @@ def _run(args) -> int:
     from lingp_mpc_ros.planning import load_planner_params
 
     fly = load_fly_params()
-    plan = swap_plan(load_planner_params(), args.dz, fly.lower_drone, fly.upper_drone)
+    planner = load_planner_params()
+    dz_m = planner.swap.dz_m if args.dz is None else args.dz
+    plan = swap_plan(planner, dz_m, fly.lower_drone, fly.upper_drone)
     model = GPModel.load(args.gp) if args.gp else None
     out = Path(args.out) if args.out else Path("runs") / time.strftime("fly-%Y%m%d-%H%M%S")
     bag = out / "fly.mcap"
     result = run_flight(plan, args.controller, args.preset, args.seed, gp_model=model, bag_path=bag, fly=fly)
-    summary = {"controller": args.controller, "preset": args.preset, "dz_m": float(args.dz), "seed": int(args.seed),
+    summary = {"controller": args.controller, "preset": args.preset, "dz_m": float(dz_m), "seed": int(args.seed),
                "gp": args.gp, "bag": str(bag), **result.metrics.to_dict()}
     if args.json:
         print(json.dumps(summary))
     else:
-        print(f"lingp fly: {args.controller} on preset {args.preset}, dz = {args.dz} m, seed {args.seed}; log {bag}")
+        print(f"lingp fly: {args.controller} on preset {args.preset}, dz = {dz_m} m, seed {args.seed}; log {bag}")
         for key in _ORDER:
             value = summary[key]
             print(f"  {key:<20} {value:.6g}" if isinstance(value, float) else f"  {key:<20} {value}")
@@ -45,7 +47,7 @@ def _run(args) -> int:
 def register(subparsers) -> None:
     parser = subparsers.add_parser("fly", help="fly the swap in-process (simulator + controllers), log MCAP, print metrics")
     parser.add_argument("--controller", choices=("pid", "linmpc", "linmpc_lingp"), default="linmpc")
-    parser.add_argument("--dz", type=float, default=0.3, help="height difference of the swap (m)")
+    parser.add_argument("--dz", type=float, default=None, help="height difference of the swap (m; default: params/planner.yaml swap.dz_m)")
     parser.add_argument("--preset", choices=("paper", "realistic"), default="realistic", help="simulator downwash preset")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--gp", default=None, metavar="MODEL.npz", help="GP force model (required for linmpc_lingp)")

@@ -166,12 +166,11 @@ TIMING_KEYS = {"control_period_s": "control_period_s"}
 
 
 def mpc_params_from_mapping(values: Mapping[str, Any], where: str) -> MpcParams:
-    """Build :class:`MpcParams` from a (nested) ``ros__parameters`` mapping."""
-    return build_nested_dataclass(MpcParams, values, where, _NESTED)
+    """Build :class:`MpcParams` from a (nested) ``ros__parameters`` mapping and params/timing.yaml."""
+    return build_nested_dataclass(MpcParams, load_timing().fill(values, TIMING_KEYS, where), where, _NESTED)
 
 
 def load_mpc_params(path: str | os.PathLike = "mpc.yaml", node_name: str = "mpc_controller") -> MpcParams:
     """Read :class:`MpcParams` from a params file (default params/mpc.yaml, node /mpc_controller);
     ``control_period_s`` is params/timing.yaml's control period."""
-    where = f"{path}:/{node_name.lstrip('/')}"
-    return mpc_params_from_mapping(load_timing().fill(node_params(path, node_name), TIMING_KEYS, where), where)
+    return mpc_params_from_mapping(node_params(path, node_name), f"{path}:/{node_name.lstrip('/')}")

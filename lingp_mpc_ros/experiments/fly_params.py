@@ -101,11 +101,10 @@ TIMING_KEYS = {"linearizer.rate_hz": "linearizer_rate_hz"}
 
 
 def fly_params_from_mapping(values: Mapping[str, Any], where: str) -> FlyParams:
-    """Build :class:`FlyParams` from a nested ``ros__parameters`` mapping."""
-    return build_nested_dataclass(FlyParams, values, where, _NESTED)
+    """Build :class:`FlyParams` from a nested ``ros__parameters`` mapping and params/timing.yaml."""
+    return build_nested_dataclass(FlyParams, load_timing().fill(values, TIMING_KEYS, where), where, _NESTED)
 
 
 def load_fly_params(path: str | os.PathLike = "fly.yaml", node_name: str = "fly") -> FlyParams:
     """Read :class:`FlyParams` (default params/fly.yaml, section /fly) with the linearizer's rate of params/timing.yaml."""
-    where = f"{path}:/{node_name}"
-    return fly_params_from_mapping(load_timing().fill(node_params(path, node_name), TIMING_KEYS, where), where)
+    return fly_params_from_mapping(node_params(path, node_name), f"{path}:/{node_name}")

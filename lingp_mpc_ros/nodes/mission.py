@@ -13,7 +13,8 @@ ended it publishes ``/mission/done`` and exits with code 0. Before the first pha
 topics among them, so the bag holds the whole flight (nothing moves before: the controllers
 wait for their references, the bridge for them).
 
-Parameters: params/nodes.yaml ``/mission``.
+Parameters: params/nodes.yaml ``/mission`` and params/planner.yaml ``/planner`` (``swap.dz_m``: the
+swaps' height difference).
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ from lingp_mpc_ros.interfaces.cdr_state import decode_odometry
 from lingp_mpc_ros.nodes.common import (
     INFRASTRUCTURE_TOPICS, LATCHED_QOS, StopOnSignals, background_settings, declare_parameters, pin_process, spin_until,
 )
-from lingp_mpc_ros.planning import load_planner_params
+from lingp_mpc_ros.planning import planner_params_from_mapping
 
 
 class MissionNode(Node):
@@ -49,7 +50,6 @@ class MissionNode(Node):
         super().__init__("mission")
         params = declare_parameters(self, "nodes.yaml", "mission")
         self.phases = [Phase.parse(p) for p in params["phases"] if p]
-        self.dz_m = float(params["dz_m"])
         self.transition_s = float(params["transition_s"])
         self.lead_s = float(params["lead_s"])
         self.refit_after_collect = bool(params["refit_after_collect"])
@@ -62,7 +62,10 @@ class MissionNode(Node):
             if not value > 0:
                 raise ParameterError(f"mission: parameter {name}={value!r}: expected > 0 s")
         self.fly = load_fly_params()
-        self.planner = load_planner_params()
+        # planner.yaml's section is the mission's too: -p swap.dz_m:=0.4 flies the swaps 0.4 m apart.
+        planner = declare_parameters(self, "planner.yaml", "planner")
+        self.planner = planner_params_from_mapping(planner.nested(), planner.where)
+        self.dz_m = self.planner.swap.dz_m
         self.drones = (self.fly.lower_drone, self.fly.upper_drone)
         self.positions: dict[str, np.ndarray] = {}
         self.t_s = -1.0

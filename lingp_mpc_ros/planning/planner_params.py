@@ -82,12 +82,12 @@ TIMING_KEYS = {"control_period_s": "control_period_s"}
 
 
 def planner_params_from_mapping(values: Mapping[str, Any], where: str) -> PlannerParams:
-    """Build :class:`PlannerParams` from a (nested) ``ros__parameters`` mapping."""
+    """Build :class:`PlannerParams` from a (nested) ``ros__parameters`` mapping and params/timing.yaml."""
+    values = load_timing().fill(values, TIMING_KEYS, where)
     return build_nested_dataclass(PlannerParams, values, where, {"swap": SwapParams, "pass_through": PassThroughParams})
 
 
 def load_planner_params(path: str | os.PathLike = "planner.yaml", node_name: str = "planner") -> PlannerParams:
     """Read :class:`PlannerParams` (default params/planner.yaml, node /planner); ``control_period_s``
     is params/timing.yaml's control period."""
-    where = f"{path}:/{node_name.lstrip('/')}"
-    return planner_params_from_mapping(load_timing().fill(node_params(path, node_name), TIMING_KEYS, where), where)
+    return planner_params_from_mapping(node_params(path, node_name), f"{path}:/{node_name.lstrip('/')}")

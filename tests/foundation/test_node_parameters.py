@@ -27,7 +27,7 @@ NODES = {
     "linearizer": ("lingp_mpc_ros.nodes.linearizer:LinearizerNode", (("nodes.yaml", "linearizer"),)),
     "gp_force_estimator": ("lingp_mpc_ros.nodes.gp_force_estimator:GpForceEstimatorNode",
                            (("nodes.yaml", "gp_force_estimator"),)),
-    "mission": ("lingp_mpc_ros.nodes.mission:MissionNode", (("nodes.yaml", "mission"),)),
+    "mission": ("lingp_mpc_ros.nodes.mission:MissionNode", (("nodes.yaml", "mission"), ("planner.yaml", "planner"))),
     "episode_runner": ("lingp_mpc_ros.nodes.episode_runner:EpisodeRunnerNode", (("nodes.yaml", "episode_runner"),)),
     "bo_supervisor": ("lingp_mpc_ros.nodes.bo_supervisor:BoSupervisorNode",
                       (("bo.yaml", "bo_supervisor"), ("nodes.yaml", "bo_supervisor"))),

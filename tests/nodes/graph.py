@@ -61,7 +61,7 @@ def start_graph(ros_graph, tmp_path: Path, model: Path, bag: Path, seed: int = 0
         "upper_controller": ("mpc_controller", ros_args([nodes_yaml], {"drone": UPPER, "neighbour": "", "controller": "pid"},
                                                         namespace=f"/{UPPER}")),
         "mission": ("mission", ros_args([nodes_yaml], {
-            "phases": ["swap:linmpc_lingp"], "dz_m": DZ_M, "lead_s": LEAD_S, "transition_s": TRANSITION_S,
+            "phases": ["swap:linmpc_lingp"], "swap.dz_m": DZ_M, "lead_s": LEAD_S, "transition_s": TRANSITION_S,
             "refit_after_collect": False})),
     }
     layout = process_layout() if layout is None else layout
