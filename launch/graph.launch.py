@@ -16,8 +16,9 @@ from launch.actions import DeclareLaunchArgument
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-from lingp_mpc_ros.roles.fly_params import load_fly_params
 from lingp_mpc_ros.graph import swap_graph
+from lingp_mpc_ros.planning import load_planner_params
+from lingp_mpc_ros.roles.fly_params import load_fly_params
 
 PACKAGE = "lingp_mpc_ros"
 
@@ -25,6 +26,7 @@ PACKAGE = "lingp_mpc_ros"
 def generate_launch_description() -> LaunchDescription:
     params = os.path.join(get_package_share_directory(PACKAGE), "params")
     fly = load_fly_params()
+    swap_dz_m = load_planner_params().swap.dz_m  # the swap's default height difference
     graph = swap_graph(LaunchConfiguration("bag"), fly.lower_drone, fly.upper_drone, LaunchConfiguration("preset"),
                        LaunchConfiguration("seed"), LaunchConfiguration("dz"))
     nodes = [Node(package=PACKAGE, executable=spec.executable, name=spec.executable, namespace=spec.namespace or None,
@@ -33,7 +35,7 @@ def generate_launch_description() -> LaunchDescription:
     return LaunchDescription([
         DeclareLaunchArgument("preset", default_value="realistic", description="downwash model: realistic | paper"),
         DeclareLaunchArgument("seed", default_value="0"),
-        DeclareLaunchArgument("dz", default_value="0.3", description="height difference of the swap [m]"),
+        DeclareLaunchArgument("dz", default_value=str(swap_dz_m), description="height difference of the swap [m]"),
         DeclareLaunchArgument("bag", default_value="run.mcap", description="recorder output"),
         *nodes,
     ])

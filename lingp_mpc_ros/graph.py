@@ -78,7 +78,7 @@ def swap_graph(bag: Any, lower: str, upper: str, preset: Any = "realistic", seed
                                      namespace=f"/{lower}"),
         "upper_controller": NodeSpec("mpc_controller", ("nodes.yaml",),
                                      {"drone": upper, "neighbour": "", "controller": "pid"}, namespace=f"/{upper}"),
-        "mission": NodeSpec("mission", ("nodes.yaml",), {"dz_m": dz_m}),
+        "mission": NodeSpec("mission", ("nodes.yaml",), {"swap.dz_m": dz_m}),
     }
     for role, params in (overrides or {}).items():
         if role not in graph:

@@ -12,6 +12,7 @@ import numpy as np
 from lingp_mpc_ros.errors import ParameterError
 from lingp_mpc_ros.model.quad_params import QuadrotorParams, quadrotor_params_from_mapping
 from lingp_mpc_ros.params import build_dataclass, build_nested_dataclass, node_params
+from lingp_mpc_ros.timing import load_timing
 
 BACKENDS = ("admm", "osqp")
 
@@ -160,11 +161,16 @@ _NESTED = {
 }
 
 
+#: Keys of params/mpc.yaml that derive from params/timing.yaml.
+TIMING_KEYS = {"control_period_s": "control_period_s"}
+
+
 def mpc_params_from_mapping(values: Mapping[str, Any], where: str) -> MpcParams:
-    """Build :class:`MpcParams` from a (nested) ``ros__parameters`` mapping."""
-    return build_nested_dataclass(MpcParams, values, where, _NESTED)
+    """Build :class:`MpcParams` from a (nested) ``ros__parameters`` mapping and params/timing.yaml."""
+    return build_nested_dataclass(MpcParams, load_timing().fill(values, TIMING_KEYS, where), where, _NESTED)
 
 
 def load_mpc_params(path: str | os.PathLike = "mpc.yaml", node_name: str = "mpc_controller") -> MpcParams:
-    """Read :class:`MpcParams` from a params file (default params/mpc.yaml, node /mpc_controller)."""
+    """Read :class:`MpcParams` from a params file (default params/mpc.yaml, node /mpc_controller);
+    ``control_period_s`` is params/timing.yaml's control period."""
     return mpc_params_from_mapping(node_params(path, node_name), f"{path}:/{node_name.lstrip('/')}")

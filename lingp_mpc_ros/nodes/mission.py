@@ -13,7 +13,8 @@ ended it publishes ``/mission/done`` and exits with code 0. Before the first pha
 topics among them, so the bag holds the whole flight (nothing moves before: the controllers
 wait for their references, the bridge for them).
 
-Parameters: params/nodes.yaml ``/mission``.
+Parameters: params/nodes.yaml ``/mission`` and params/planner.yaml ``/planner`` (``swap.dz_m``: the
+swaps' height difference).
 """
 
 from __future__ import annotations
@@ -39,29 +40,32 @@ from lingp_mpc_ros.experiments.plans import collect_plan, swap_plan
 from lingp_mpc_ros.interfaces import fill_ros_message, trajectory_reference_msg
 from lingp_mpc_ros.interfaces.cdr_state import decode_odometry
 from lingp_mpc_ros.nodes.common import (
-    INFRASTRUCTURE_TOPICS, LATCHED_QOS, declare_background, run_node,
+    INFRASTRUCTURE_TOPICS, LATCHED_QOS, background_settings, declare_parameters, run_node,
 )
-from lingp_mpc_ros.planning import load_planner_params
+from lingp_mpc_ros.planning import planner_params_from_mapping
 
 
 class MissionNode(Node):
     def __init__(self) -> None:
         super().__init__("mission")
-        self.phases = [Phase.parse(p) for p in self.declare_parameter("phases", ["collect"]).value if p]
-        self.dz_m = float(self.declare_parameter("dz_m", 0.3).value)
-        self.transition_s = float(self.declare_parameter("transition_s", 3.0).value)
-        self.lead_s = float(self.declare_parameter("lead_s", 0.5).value)
-        self.refit_after_collect = bool(self.declare_parameter("refit_after_collect", True).value)
-        self.recorder_node = str(self.declare_parameter("recorder_node", "recorder").value)
-        self.recorder_wait_s = float(self.declare_parameter("recorder_wait_s", 30.0).value)
-        self.background = declare_background(self)
+        params = declare_parameters(self, "nodes.yaml", "mission")
+        self.phases = [Phase.parse(p) for p in params["phases"] if p]
+        self.transition_s = float(params["transition_s"])
+        self.lead_s = float(params["lead_s"])
+        self.refit_after_collect = bool(params["refit_after_collect"])
+        self.recorder_node = str(params["recorder_node"])
+        self.recorder_wait_s = float(params["recorder_wait_s"])
+        self.background = background_settings(params)
         if not self.phases:
             raise ParameterError("mission: parameter phases is empty; expected e.g. ['collect', 'swap:linmpc']")
         for name, value in (("transition_s", self.transition_s), ("lead_s", self.lead_s)):
             if not value > 0:
                 raise ParameterError(f"mission: parameter {name}={value!r}: expected > 0 s")
         self.fly = load_fly_params()
-        self.planner = load_planner_params()
+        # planner.yaml's section is the mission's too: -p swap.dz_m:=0.4 flies the swaps 0.4 m apart.
+        planner = declare_parameters(self, "planner.yaml", "planner")
+        self.planner = planner_params_from_mapping(planner.nested(), planner.where)
+        self.dz_m = self.planner.swap.dz_m
         self.drones = (self.fly.lower_drone, self.fly.upper_drone)
         self.positions: dict[str, np.ndarray] = {}
         self.t_s = -1.0

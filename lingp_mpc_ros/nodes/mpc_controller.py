@@ -48,7 +48,7 @@ from lingp_mpc_ros.interfaces import (
     state_from_raw_odometry, status_msg, trajectory_reference_from_msg,
 )
 from lingp_mpc_ros.interfaces.cdr_state import stamp_of
-from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, run_node
+from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, declare_parameters, run_node
 
 ALL_CONTROLLERS = CONTROLLERS + ("pid",)
 
@@ -56,15 +56,14 @@ ALL_CONTROLLERS = CONTROLLERS + ("pid",)
 class MpcControllerNode(Node):
     def __init__(self, cli_args: list[str] | None = None) -> None:
         super().__init__("mpc_controller", cli_args=cli_args)
-        self.drone = str(self.declare_parameter("drone", "cf1").value)
-        self.neighbour = str(self.declare_parameter("neighbour", "cf2").value) or None
-        controller = str(self.declare_parameter("controller", "linmpc_lingp").value)
-        waits = TickWaits(float(self.declare_parameter("lingp_wait_s", 0.2).value),
-                          float(self.declare_parameter("neighbour_wait_s", 0.2).value),
-                          float(self.declare_parameter("startup_wait_s", 5.0).value))
+        p = declare_parameters(self, "nodes.yaml", "mpc_controller")
+        self.drone = str(p["drone"])
+        self.neighbour = str(p["neighbour"]) or None
+        controller = str(p["controller"])
+        waits = TickWaits(float(p["lingp_wait_s"]), float(p["neighbour_wait_s"]), float(p["startup_wait_s"]))
         self._check_controller(controller)
         fly = load_fly_params()
-        mpc = LinMpcController(load_mpc_params(), backend=fly.backend)
+        mpc = LinMpcController(load_mpc_params())
         self.dt_s = mpc.params.control_period_s
         self.gate = TickGate(self.dt_s, 1.0 / fly.linearizer.rate_hz, waits, self.neighbour)
         self.core = DroneController(self.drone, mpc, controller if controller != "pid" else "linmpc", fly.controller)
@@ -88,7 +87,7 @@ class MpcControllerNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         # Only ends an input wait (lingp_wait_s, neighbour_wait_s: 0.2 s): a coarse timer keeps the wake-ups few.
         self.create_timer(0.05, self._check_wait)
-        self.get_logger().info(f"{self.drone}: {controller} (backend {fly.backend}, horizon {mpc.horizon}), waiting for a reference")
+        self.get_logger().info(f"{self.drone}: {controller} (backend {mpc.backend_name}, horizon {mpc.horizon}), waiting for a reference")
 
     # ------------------------------------------------------------ parameters
     @staticmethod

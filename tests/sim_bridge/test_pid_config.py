@@ -42,10 +42,10 @@ def test_pid_class_is_reusable_without_sim():
 
 
 def test_control_rate_must_divide_physics_rate():
-    with pytest.raises(SimConfigError, match="control_rate_hz.*100.*physics_rate_hz=240"):
-        load_sim_config(overrides={"control_rate_hz": 100.0})
-    cfg = load_sim_config(overrides={"physics_rate_hz": 500.0, "control_rate_hz": 100.0, "mocap": {"rate_hz": 100.0}})
-    assert cfg.steps_per_control == 5 and cfg.control_dt_s == pytest.approx(0.01)
+    with pytest.raises(SimConfigError, match="control_rate_hz.*120.*physics_rate_hz=500"):
+        load_sim_config(overrides={"control_rate_hz": 120.0})
+    cfg = load_sim_config(overrides={"physics_rate_hz": 240.0, "control_rate_hz": 120.0, "mocap": {"rate_hz": 120.0}})
+    assert cfg.steps_per_control == 2 and cfg.control_dt_s == pytest.approx(1 / 120)
 
 
 @pytest.mark.parametrize("overrides, match", [
@@ -69,12 +69,6 @@ def test_heterogeneous_swarm_from_params():
     assert [d.params.mass_kg for d in cfg.drones] == [0.032, 0.067, 0.03]
 
 
-def test_dataclass_defaults_match_params_file():
-    from sim_bridge.config import EffectsParams, FailsafeParams, MocapParams
-
-    cfg = load_sim_config()
-    assert cfg.effects == EffectsParams()
-    assert cfg.mocap == MocapParams()
-    assert cfg.failsafe == FailsafeParams()
-    assert cfg.onboard_pid == PidGains()
-    assert cfg.drones[0].params == DroneParams()  # cf1 is the cf2x model
+def test_drone_defaults_are_the_cf2x_model_of_the_params_file():
+    # The rest of SimConfig: tests/foundation/test_params_defaults.py.
+    assert load_sim_config().drones[0].params == DroneParams()  # cf1 is the cf2x model
