@@ -41,7 +41,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from lingp_mpc_ros.bo import BoSupervisor, EpisodeOutcome
 from lingp_mpc_ros.bo.bo_params import bo_params_from_mapping
 from lingp_mpc_ros.errors import ParameterError
-from lingp_mpc_ros.experiments.fly_params import load_fly_params
+from lingp_mpc_ros.roles.fly_params import load_fly_params
 from lingp_mpc_ros.interfaces import fill_ros_message, gp_model_msg
 from lingp_mpc_ros.nodes.common import LATCHED_QOS, declare_parameters, run_node, wait_until
 

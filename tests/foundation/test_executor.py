@@ -156,6 +156,7 @@ def test_a_domain_held_by_another_live_process_is_never_handed_out(monkeypatch):
     finally:
         child.stdin.close()
         child.wait(timeout=30)
+        child.stdout.close()
     # The child is gone: its domains are free again (the kernel dropped its locks).
     freed = {next_domain_id(), next_domain_id()}
     assert freed == held_by_child

@@ -10,7 +10,7 @@ import yaml
 
 from lingp_mpc_ros.control import load_mpc_params
 from lingp_mpc_ros.errors import ParameterError
-from lingp_mpc_ros.experiments.fly_params import load_fly_params
+from lingp_mpc_ros.roles.fly_params import load_fly_params
 from lingp_mpc_ros.params import load_yaml, params_dir
 from lingp_mpc_ros.planning import load_planner_params
 from lingp_mpc_ros.timing import Timing, load_timing
