@@ -60,16 +60,20 @@ def realistic_force_z_n(dz_m: np.ndarray, dxy_m: np.ndarray, mass_ratio: np.ndar
                         params: RealisticDownwashParams) -> np.ndarray:
     """``realistic`` preset f_z (N); ``mass_ratio`` = upper drone mass / reference mass. Zero for dz <= 0."""
     dxy = np.asarray(dxy_m, dtype=float)
-    return _realistic_from_sq(np.asarray(dz_m, dtype=float), dxy * dxy, mass_ratio, params)
+    return realistic_force_from_sq(np.asarray(dz_m, dtype=float), dxy * dxy, mass_ratio, params)
 
 
-def _realistic_from_sq(dz: np.ndarray, dxy_sq: np.ndarray, mass_ratio, params: RealisticDownwashParams) -> np.ndarray:
+def realistic_force_from_sq(dz_m: np.ndarray, dxy_sq_m2: np.ndarray, mass_ratio: np.ndarray | float,
+                            params: RealisticDownwashParams) -> np.ndarray:
+    """The ``realistic`` preset's formula, the only place it is written (the simulator, the
+    calibration tool and :func:`realistic_force_z_n` all call it): f_z (N) from the vertical
+    offsets ``dz_m`` (m) and the squared lateral distances ``dxy_sq_m2`` (m^2). Broadcasts."""
     # Written for few numpy calls: it runs every physics step. The rise factor
     # 1 - exp(-dz/rise) is exactly 0 at dz = 0, so clipping dz at 0 zeroes every
     # pair whose neighbour is not above, without a separate mask.
-    dzp = np.maximum(dz, 0.0)
+    dzp = np.maximum(dz_m, 0.0)
     width = params.width_0_m + params.width_slope * dzp
-    envelope = np.exp(-dzp / params.decay_m - 0.5 * dxy_sq / (width * width))
+    envelope = np.exp(-dzp / params.decay_m - 0.5 * dxy_sq_m2 / (width * width))
     return (params.amplitude_n * mass_ratio) * np.expm1(-dzp / params.rise_m) * envelope
 
 
@@ -90,10 +94,6 @@ class DownwashModel:
         self._prop_radius_j = np.asarray(prop_radius_m, dtype=float)[None, :]
         self._mass_ratio_j = np.asarray(mass_kg, dtype=float)[None, :] / params.realistic.reference_mass_kg
         self._paper = params.preset == "paper"
-        real = params.realistic
-        self._amp_j = real.amplitude_n * self._mass_ratio_j
-        self._w0, self._w1 = real.width_0_m, real.width_slope
-        self._neg_inv_decay, self._neg_inv_rise = -1.0 / real.decay_m, -1.0 / real.rise_m
 
     def pair_forces_z_n(self, positions_m: np.ndarray) -> np.ndarray:
         """f_z (N) on drone i from drone j, shape (N, N); diagonal is 0."""
@@ -104,20 +104,8 @@ class DownwashModel:
         dxy_sq = sq[..., 0] + sq[..., 1]
         if self._paper:
             return paper_force_z_n(dz, np.sqrt(dxy_sq), self._prop_radius_j, self.params.paper)
-        # Inlined realistic preset (see _realistic_from_sq): this runs every physics step.
-        dzp = np.maximum(dz, 0.0)
-        width = self._w0 + self._w1 * dzp
-        envelope = np.exp(dzp * self._neg_inv_decay - 0.5 * dxy_sq / (width * width))
-        return self._amp_j * np.expm1(dzp * self._neg_inv_rise) * envelope
+        return realistic_force_from_sq(dz, dxy_sq, self._mass_ratio_j, self.params.realistic)
 
     def forces_z_n(self, positions_m: np.ndarray) -> np.ndarray:
         """Total downwash f_z (N) on every drone, shape (N,), from world positions (N, 3) (m)."""
-        if self._paper:
-            return np.add.reduce(self.pair_forces_z_n(positions_m), axis=1)
-        # Inlined realistic preset (same expressions as pair_forces_z_n): runs every physics step.
-        d = positions_m[None, :, :] - positions_m[:, None, :]
-        sq = d * d
-        dzp = np.maximum(d[..., 2], 0.0)
-        width = self._w0 + self._w1 * dzp
-        envelope = np.exp(dzp * self._neg_inv_decay - 0.5 * (sq[..., 0] + sq[..., 1]) / (width * width))
-        return np.add.reduce(self._amp_j * np.expm1(dzp * self._neg_inv_rise) * envelope, axis=1)
+        return np.add.reduce(self.pair_forces_z_n(positions_m), axis=1)

@@ -2,16 +2,38 @@
 
 from __future__ import annotations
 
+import importlib.util
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
-from sim_bridge.config import DownwashParams, PaperDownwashParams
-from sim_bridge.downwash import DownwashModel
+from sim_bridge.config import DownwashParams, PaperDownwashParams, load_sim_config
+from sim_bridge.downwash import DownwashModel, realistic_force_z_n
 from sim_bridge.swarm_sim import Scenario
 
 R_PROP = 0.0231
+REPO = Path(__file__).resolve().parents[2]
+GRAM_N = 9.80665e-3
+
+
+def realistic_constants() -> dict:
+    """The ``realistic`` preset's constants as params/sim.yaml states them (read here, not through sim_bridge)."""
+    with (REPO / "params" / "sim.yaml").open(encoding="utf-8") as stream:
+        doc = yaml.safe_load(stream)
+    return doc["/sim_bridge"]["ros__parameters"]["effects"]["downwash"]["realistic"]
+
+
+def realistic_formula(dz, dxy, upper_mass_kg, c):
+    """The documented preset, written out: -A (m_j / m_ref) (1 - e^(-dz/rise)) e^(-dz/decay) e^(-dxy^2 / 2 w^2),
+    w = w0 + s dz, for dz > 0 (the neighbour above), 0 otherwise."""
+    if dz <= 0:
+        return 0.0
+    w = c["width_0_m"] + c["width_slope"] * dz
+    return (-c["amplitude_n"] * upper_mass_kg / c["reference_mass_kg"] * (1.0 - math.exp(-dz / c["rise_m"]))
+            * math.exp(-dz / c["decay_m"]) * math.exp(-0.5 * (dxy / w) ** 2))
 
 
 def gym_formula(dz, dxy, r=R_PROP):
@@ -48,6 +70,54 @@ def test_paper_preset_singularity_is_finite():
     assert np.isfinite(tiny)
 
 
+@pytest.mark.parametrize("dz", [-0.2, 0.0, 0.005, 0.05, 0.3, 0.55, 1.2])
+@pytest.mark.parametrize("dxy", [0.0, 0.02, 0.06, 0.2])
+def test_realistic_preset_equals_formula(dz, dxy):
+    """Every way the simulator and the calibration tool evaluate the preset gives the written-out formula."""
+    c = realistic_constants()
+    config = load_sim_config()
+    masses = np.array([0.032, 0.067])  # the upper drone is heavier than the calibration's: s_ij = 67/32
+    model = DownwashModel(config.effects.downwash, np.full(2, R_PROP), masses)
+    pos = np.array([[0.1, -0.2, 1.0], [0.1 + dxy * 0.6, -0.2 + dxy * 0.8, 1.0 + dz]])
+    want = realistic_formula(dz, dxy, masses[1], c)
+    # Same expression evaluated in another order: rounding only (1e-12 relative).
+    assert model.forces_z_n(pos)[0] == pytest.approx(want, rel=1e-12, abs=1e-300)
+    assert model.pair_forces_z_n(pos)[0, 1] == pytest.approx(want, rel=1e-12, abs=1e-300)
+    assert realistic_force_z_n(dz, dxy, masses[1] / c["reference_mass_kg"], config.effects.downwash.realistic) == \
+        pytest.approx(want, rel=1e-12, abs=1e-300)
+    if dz > 0:
+        assert model.forces_z_n(pos)[1] == 0.0  # the upper drone feels nothing
+
+
+def test_calibration_tool_recovers_the_formula_it_fits():
+    """tools/calibrate_downwash.py on synthetic rows drawn from the written-out formula (plus the
+    thrust-model offset of -0.5 g and 1 mN noise) returns the generating constants.
+
+    Tolerance 5 % on the amplitude, decay and width: the tool fits bin medians, which sit where
+    the bins' force medians do not quite (measured: at most 3.5 % over seeds 0-5). The rise length
+    (1.4 cm) lies inside the first 5 cm bin, so only its order is identified (measured +28..+61 %):
+    factor 2.
+    """
+    spec = importlib.util.spec_from_file_location("calibrate_downwash", REPO / "tools" / "calibrate_downwash.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    c = realistic_constants()
+    rng = np.random.default_rng(0)
+    n = 40000
+    dz = rng.uniform(-0.3, 0.8, n)
+    dxy = 0.3 * np.sqrt(rng.uniform(0.0, 1.0, n))
+    ang = rng.uniform(0.0, 2 * math.pi, n)
+    d = np.stack([dxy * np.cos(ang), dxy * np.sin(ang), dz], axis=1)
+    offset_n = -0.5 * GRAM_N
+    f = np.array([realistic_formula(a, b, c["reference_mass_kg"], c) for a, b in zip(dz, dxy)])
+    f += offset_n + rng.normal(0.0, 1e-3, n)
+    fitted, offset = tool.fit(d, f, reference_mass_kg=c["reference_mass_kg"])
+    for name in ("amplitude_n", "decay_m", "width_0_m", "width_slope"):
+        assert getattr(fitted, name) == pytest.approx(c[name], rel=0.05), name
+    assert 0.5 * c["rise_m"] < fitted.rise_m < 2.0 * c["rise_m"]
+    assert offset == pytest.approx(offset_n, abs=0.05 * GRAM_N)
+
+
 def test_downwash_sums_over_all_drones_above_and_is_permutation_invariant():
     model = DownwashModel(DownwashParams(preset="realistic"), np.full(3, R_PROP), np.full(3, 0.032))
     pos = np.array([[0.0, 0.0, 0.0], [0.02, 0.0, 0.3], [0.0, -0.03, 0.5]])
@@ -76,8 +146,10 @@ def test_sim_reports_true_interaction_force(sim_factory):
     sim.reset(Scenario(hover_start=True), seed=0)
     cmds = {d.name: np.full(4, d.params.hover_rotor_speed_radps ** 2) for d in sim.config.drones}
     result = sim.step(cmds)
-    model = DownwashModel(sim.config.effects.downwash, np.array([0.0231, 0.0325]), np.array([0.032, 0.067]))
-    expected = model.forces_z_n(np.array([[0.0, 0.0, 1.0], [0.03, 0.0, 1.4]]))
+    # Truth: the written-out formula at the start positions, the upper drone's mass from its model.
+    c = realistic_constants()
+    masses = [d.params.mass_kg for d in sim.config.drones]
+    expected = np.array([realistic_formula(0.4, 0.03, masses[1], c), 0.0])
     # Positions move by < 1e-4 m during the period; the force is averaged over it.
     np.testing.assert_allclose(result.interaction_force_n[:, 2], expected, rtol=1e-3)
     np.testing.assert_allclose(result.interaction_force_n[:, :2], 0.0)
