@@ -13,7 +13,8 @@ from lingp_mpc_ros.cli import main
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
-REAL_DATA = REPO_ROOT.parent / "shared" / "data" / "real"
+# The project's shared data sit next to the checkout; a git worktree elsewhere names them with LINGP_REAL_DATA.
+REAL_DATA = Path(os.environ.get("LINGP_REAL_DATA", REPO_ROOT.parent / "shared" / "data" / "real"))
 
 
 def pytest_collection_modifyitems(items) -> None:

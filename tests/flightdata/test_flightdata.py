@@ -174,8 +174,8 @@ def test_load_errors(tmp_path):
         interaction_samples([_pair(0.3)[0]])
 
 
-def test_real_neural_swarm_medians_match_readme(real_dir):
-    ns = real_dir / "neural-swarm"
+def test_real_neural_swarm_medians_match_readme(real_data_dir):
+    ns = real_data_dir / "neural-swarm"
     flights = [load_flight(ns / f"dc19_random_walk_small_small_{n}_04.csv")[0] for n in ("cf50", "cf51")]
     assert [f.name for f in flights] == ["cf50", "cf51"]
     s = interaction_samples(flights)
@@ -187,14 +187,14 @@ def test_real_neural_swarm_medians_match_readme(real_dir):
     assert med["below_5cm"].count > 300
 
 
-def test_real_imrclab_and_nanobench_thrust_models(real_dir):
+def test_real_imrclab_and_nanobench_thrust_models(real_data_dir):
     # kf * omega^2 from the measured RPM should leave a near-zero mean residual in free flight
-    fd = load_flight(real_dir / "imrclab" / "flights" / "brushed_jana00_figure8_h0.7.csv")[0]
+    fd = load_flight(real_data_dir / "imrclab" / "flights" / "brushed_jana00_figure8_h0.7.csv")[0]
     assert fd.source == "imrclab" and fd.rpm is not None
     fs = force_samples(fd)
     assert fs.method == "savgol"
     assert abs(np.median(fs.f_a_n[:, 2])) / 9.80665e-3 < 1.0  # grams
-    nb = load_flight(real_dir / "nanobench" / "B3_figure8_slow_rep1.csv")[0]
+    nb = load_flight(real_data_dir / "nanobench" / "B3_figure8_slow_rep1.csv")[0]
     fs = force_samples(nb)
     air = fs.position_m[:, 2] > 0.2
     assert abs(np.median(fs.f_a_n[air, 2])) / 9.80665e-3 < 1.0

@@ -20,8 +20,6 @@ from lingp_mpc_ros.gp import (
     nll_exact,
 )
 
-REAL_NS = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "real" / "neural-swarm"
-
 KERNELS = [
     RationalQuadratic(0.7, [0.3, 0.5, 0.8], 1.7),
     SquaredExponential(1.3, [0.4, 0.2, 0.6]),
@@ -191,12 +189,12 @@ def test_clear_errors_on_degenerate_data():
         model.predict(np.zeros((2, 2)))
 
 
-@pytest.mark.skipif(not REAL_NS.is_dir(), reason="real Neural-Swarm data not available")
-def test_real_holdout_binned_medians_within_2g():
+def test_real_holdout_binned_medians_within_15_percent_of_the_effect(real_data_dir):
     from lingp_mpc_ros.flightdata import binned_residual_medians, interaction_samples, load_flight
     from lingp_mpc_ros.gp import load_gp_config
 
-    flights = [load_flight(REAL_NS / f"dc19_random_walk_small_small_{n}_04.csv")[0] for n in ("cf51", "cf50")]
+    ns = real_data_dir / "neural-swarm"
+    flights = [load_flight(ns / f"dc19_random_walk_small_small_{n}_04.csv")[0] for n in ("cf51", "cf50")]
     s = interaction_samples(flights)
     idx = np.random.default_rng(0).permutation(len(s))
     n_train = int(0.7 * len(s))
@@ -205,8 +203,15 @@ def test_real_holdout_binned_medians_within_2g():
     pred = binned_residual_medians(test.pair_d_m, res.model.predict(test.pair_d_m)[0])
     data = binned_residual_medians(test.pair_d_m, test.f_a_n[:, 2])
     assert -10.5 < data["below_5cm"].median_g < -7.0  # README: about -7.6 to -10 g
-    for region in ("below_5cm", "lateral_5_10cm", "elsewhere"):
-        assert abs(pred[region].median_g - data[region].median_g) < 2.0, (region, pred[region], data[region])
+    # Held-out medians: -7.8 g below, -4.4 g at 5-10 cm, -0.7 g elsewhere (the thrust model's bias,
+    # which the GP learns as its level); bootstrap standard errors 0.32, 0.22, 0.02 g. Tolerance
+    # relative to the interaction (the median minus the elsewhere level): 15 %, about 3 standard
+    # errors (measured: 0.35 g and 0.16 g off); elsewhere 0.1 g (measured 0.03 g).
+    level = data["elsewhere"].median_g
+    assert abs(pred["elsewhere"].median_g - level) < 0.1, (pred, data)
+    for region in ("below_5cm", "lateral_5_10cm"):
+        effect_g = data[region].median_g - level
+        assert abs(pred[region].median_g - data[region].median_g) <= 0.15 * abs(effect_g), (region, pred, data)
 
 
 def _bo_episode_samples() -> tuple[np.ndarray, np.ndarray]:
