@@ -1,5 +1,6 @@
 """LinMPC tests against independent truths: finite-horizon LQR, a condensed KKT solve, a second
-QP solver, closed forms for the disturbance, and closed loops with the model."""
+QP solver, an explicit-rollout least-squares solve on an independently built model
+(tests/mpc_truth.py), scipy's DARE, closed forms for the disturbance, and closed loops with the model."""
 
 import dataclasses
 
@@ -16,6 +17,15 @@ from lingp_mpc_ros.control import (
 )
 from lingp_mpc_ros.errors import DataError, ParameterError
 from lingp_mpc_ros.model import rk4_step
+from tests.mpc_truth import (
+    clamped_lqr,
+    hover_input_sq,
+    hover_model,
+    lqr_gain,
+    mpc_by_rollout,
+    normalized_input_bounds,
+    terminal_weight,
+)
 
 BACKENDS = ("admm", "osqp")
 
@@ -148,28 +158,87 @@ def test_constant_force_equals_hover_offset(backend, rng):
     assert np.all(with_force.u_n.mean(axis=1) < shifted.u_n.mean(axis=1))
 
 
-def test_linear_disturbance_enters_as_predicted(rng):
-    """D d_k with d_k from the planned relative motion: compare with an unconstrained condensed solve."""
-    n = 12
-    params = _unconstrained_params(n)
-    ctrl = LinMpcController(params, backend="admm")
-    prob = ctrl.problem
-    x0 = rng.normal(size=12) * 0.01
+def _moving_reference(n):
     ref = np.zeros((n + 1, 6))
     ref[:, 0] = np.linspace(0.0, 0.05, n + 1)
-    nb = np.column_stack([np.linspace(0.1, -0.1, n + 1), np.zeros(n + 1), np.full(n + 1, 0.5)])
+    ref[:, 2] = 1.0
+    ref[:, 3] = 0.05 / (n * 0.01)
+    return ref
+
+
+def _x_ref(ref):
+    """The state reference a (N+1, 6) position/velocity reference stands for (zero attitude and rates)."""
+    x_ref = np.zeros((ref.shape[0], 12))
+    x_ref[:, 0:3], x_ref[:, 6:9] = ref[:, 0:3], ref[:, 3:6]
+    return x_ref
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_linear_disturbance_enters_as_predicted(backend, rng):
+    """LinGP force D d_k + c along the horizon, against the rollout truth of tests/mpc_truth.py.
+
+    The relative position the force sees is the neighbour's predicted position minus where this
+    drone would be if it moved along its plan from where it is now.
+    """
+    n = 12
+    params = _unconstrained_params(n)
+    ctrl = LinMpcController(params, backend=backend)
+    x0 = rng.normal(size=12) * 0.01
+    x0[2] += 1.0
+    ref = _moving_reference(n)
+    nb = np.column_stack([np.linspace(0.1, -0.1, n + 1), np.zeros(n + 1), np.full(n + 1, 1.5)])
     d_mat = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.3, 0.0, -0.2]])
     c_vec = np.array([0.0, 0.0, -0.05])
     res = ctrl.backend.solve(ctrl.build_step(x0, ref, nb, (d_mat, c_vec)))
-    # Independent: d_k = (nb_k - p_self_0) - (r_k - r_0), force = D d_k + c, w_k = G force.
-    d = (nb[:n] - x0[0:3]) - (ref[:n, 0:3] - ref[0, 0:3])
-    w = (d @ d_mat.T + c_vec) @ prob.g.T
-    xr = np.zeros((n, 12))
-    xr[:, 0:3], xr[:, 6:9] = ref[1:, 0:3], ref[1:, 3:6]
-    hess = prob.su.T @ prob.qbar @ prob.su + np.diag(prob.rbar_diag)
-    grad = prob.su.T @ prob.qbar @ (prob.sx @ x0 + prob.sw @ w.ravel() - xr.ravel())
-    u = np.linalg.solve(hess, -grad).reshape(n, 4)
-    np.testing.assert_allclose(res.u_n, u, atol=1e-6)
+    assert res.success
+    planned_self = x0[0:3] + ref[:n, 0:3] - ref[0, 0:3]
+    force = (nb[:n] - planned_self) @ d_mat.T + c_vec
+    truth = mpc_by_rollout(params, n, x0, _x_ref(ref), np.zeros((n, 4)), force)
+    # Test premise: the force moves the solution by far more than the tolerance.
+    without = mpc_by_rollout(params, n, x0, _x_ref(ref), np.zeros((n, 4)), np.zeros((n, 3)))
+    assert np.max(np.abs(truth - without)) > 1e-2
+    # Solvers at 1e-8..1e-9 residuals, the truth's model differs from the product's by ~1e-9:
+    # 1e-6 on the normalized input.
+    np.testing.assert_allclose(res.u_n, truth, atol=1e-6)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_saturated_inputs_equal_the_bounded_rollout_solution(backend):
+    """A 0.4 m drop below the reference saturates the rotors; only the input box is active.
+
+    Truth: the bounded least-squares solve of tests/mpc_truth.py (its own model and rollout)."""
+    n = 10
+    params = tight_params(horizon=n, tilt_max_rad=1.5)  # the rotor limits of params/mpc.yaml, no tilt bound
+    ctrl = LinMpcController(params, backend=backend)
+    x0 = np.zeros(12)
+    x0[2], x0[8] = 0.6, -0.5
+    ref = np.zeros((n + 1, 6))
+    ref[:, 2] = 1.0
+    res = ctrl.backend.solve(ctrl.build_step(x0, ref))
+    assert res.success
+    truth = mpc_by_rollout(params, n, x0, _x_ref(ref), np.zeros((n, 4)), np.zeros((n, 3)), bounds=True)
+    lo, hi = normalized_input_bounds(params.model)
+    assert np.sum(np.isclose(truth, hi, atol=1e-9)) >= 4, "test premise: the upper bound is active"
+    # Tolerance as in the agreement test of the two backends: 1e-5 on the normalized input.
+    np.testing.assert_allclose(res.u_n, truth, atol=1e-5)
+
+
+def test_lqr_gains_equal_scipy_dare_on_the_independent_model():
+    """The fallback gain and the ADMM's cached Riccati solution, against scipy's DARE on the
+    independent hover model; the product's finite-horizon recursion converges to the same gain."""
+    params = load_mpc_params()
+    prob = LinMpcController(params).problem
+    a, b, _ = hover_model(params.model, params.control_period_s)
+    q, r = np.diag(params.weights.q_diag), np.diag(np.full(4, params.weights.r_input))
+    k, p = lqr_gain(a, b, q, r)
+    # The independent model matches the product's to ~1e-9; the gains are O(1..100).
+    np.testing.assert_allclose(prob.lqr.k, k, rtol=1e-6, atol=1e-8 * np.abs(k).max())
+    np.testing.assert_allclose(prob.lqr.p, p, rtol=1e-6, atol=1e-8 * np.abs(p).max())
+    np.testing.assert_allclose(prob.q_terminal, terminal_weight(a, b, params), rtol=1e-6,
+                               atol=1e-8 * np.abs(prob.q_terminal).max())
+    gains = finite_horizon_gains(prob.a, prob.b, q, r, q, 400)  # contraction 0.95 per step: 1e-13 after 400
+    np.testing.assert_allclose(gains[0], k, rtol=1e-6, atol=1e-8 * np.abs(k).max())
+    assert np.max(np.abs(np.linalg.eigvals(a - b @ k))) < 1.0  # the fallback stabilizes hover
 
 
 def test_nonzero_d_without_neighbour_is_rejected():
@@ -233,25 +302,65 @@ def test_hover_is_stable_from_perturbed_states_nonlinear(backend):
         assert np.max(np.abs(x[3:6])) < 1e-2
 
 
-@pytest.mark.parametrize("accept_inaccurate", [False, True])
-def test_fallback_is_clamped_lqr_and_reported(accept_inaccurate):
-    n = 8
-    base = tight_params(horizon=n)
-    params = dataclasses.replace(
+def _infeasible_case(params):
+    """A neighbour sitting on the drone (the half-spaces contradict each other) with a 0.5 m x error,
+    large enough that the LQR command saturates."""
+    n = params.horizon
+    x0 = np.zeros(12)
+    x0[0] = 0.5
+    nb = np.tile(x0[0:3] + [0.0, 0.0, 0.01], (n + 1, 1))
+    return x0, nb
+
+
+def _fallback_params(backend, accept_inaccurate, admm_max_iter=50):
+    base = tight_params(horizon=8)
+    return dataclasses.replace(
         base,
-        backend="osqp",
+        backend=backend,
+        admm=dataclasses.replace(base.admm, max_iter=admm_max_iter),
         fallback=dataclasses.replace(base.fallback, accept_inaccurate=accept_inaccurate),
     )
-    ctrl = LinMpcController(params)
-    # Neighbour sitting on this drone: the half-spaces cannot all be met -> infeasible.
-    x0 = np.zeros(12)
-    x0[0] = 0.5  # large error so that the LQR command saturates
-    nb = np.tile(x0[0:3] + [0.0, 0.0, 0.01], (n + 1, 1))
-    res = ctrl.step(0.0, x0, np.zeros((n + 1, 6)), nb)
-    assert not res.success and res.fallback_used
-    step = ctrl.build_step(x0, np.zeros((n + 1, 6)), nb)
-    expected = ctrl.problem.u_hover_sq * (1.0 + ctrl.lqr_input(step))
-    np.testing.assert_allclose(res.u_sq, expected, rtol=1e-12)
+
+
+def _assert_lqr_command(res, params, x0):
+    u_h = hover_input_sq(params.model)
+    np.testing.assert_allclose(res.u_sq, u_h * (1.0 + clamped_lqr(params, x0)), rtol=1e-6)
     lo_sq, hi_sq = params.model.input_bounds_radps2
-    assert np.all(res.u_sq <= hi_sq * (1 + 1e-12)) and np.all(res.u_sq >= lo_sq)
-    assert np.any(np.isclose(res.u_sq, hi_sq)) or np.any(np.isclose(res.u_sq, lo_sq))
+    assert np.any(np.isclose(res.u_sq, hi_sq)) or np.any(np.isclose(res.u_sq, lo_sq)), "premise: clamped"
+
+
+@pytest.mark.parametrize("accept_inaccurate", [False, True])
+def test_osqp_infeasible_falls_back_to_clamped_lqr(accept_inaccurate):
+    """OSQP certifies infeasibility: the command is the clamped LQR (scipy DARE truth) whatever
+    ``accept_inaccurate`` says, and the result says so."""
+    params = _fallback_params("osqp", accept_inaccurate)
+    x0, nb = _infeasible_case(params)
+    res = LinMpcController(params).step(0.0, x0, np.zeros((params.horizon + 1, 6)), nb)
+    assert "infeasible" in res.status
+    assert not res.success and res.fallback_used
+    _assert_lqr_command(res, params, x0)
+
+
+@pytest.mark.parametrize("case", ["infeasible", "feasible"])
+def test_admm_max_iterations_falls_back_unless_inaccurate_is_accepted(case):
+    """ADMM cannot certify infeasibility: it stops at max_iter. Without ``accept_inaccurate`` the
+    command is the clamped LQR (scipy DARE truth); with it, the clamped first input of the
+    unconverged iterate. "feasible": a reachable target that 3 iterations cannot solve."""
+    if case == "infeasible":
+        strict = _fallback_params("admm", False)
+        x0, nb = _infeasible_case(strict)
+    else:
+        strict = _fallback_params("admm", False, admm_max_iter=3)
+        x0, nb = np.zeros(12), None
+        x0[0] = 0.5
+    ref = np.zeros((strict.horizon + 1, 6))
+    res = LinMpcController(strict).step(0.0, x0, ref, nb)
+    assert res.status == "max_iter_reached" and res.iterations == strict.admm.max_iter
+    assert not res.success and res.fallback_used
+    _assert_lqr_command(res, strict, x0)
+
+    lenient = dataclasses.replace(strict, fallback=dataclasses.replace(strict.fallback, accept_inaccurate=True))
+    res = LinMpcController(lenient).step(0.0, x0, ref, nb)
+    assert not res.success and not res.fallback_used
+    lo_sq, hi_sq = lenient.model.input_bounds_radps2
+    np.testing.assert_allclose(res.u_sq, np.clip(res.predicted_inputs_sq[0], lo_sq, hi_sq), rtol=1e-12)
