@@ -15,6 +15,7 @@ from lingp_mpc_ros.control.problem import StepData
 from lingp_mpc_ros.errors import ParameterError
 from lingp_mpc_ros.gp import GPModel, SquaredExponential, linearize
 from lingp_mpc_ros.model import rk4_step
+from tests.mpc_truth import clamped_lqr, hover_input_sq
 
 N = 8
 
@@ -190,3 +191,37 @@ def test_closed_loop_holds_hover_against_a_known_force():
         assert np.linalg.norm(x[6:9]) < 1e-3  # settled
         errors[name] = np.linalg.norm(x[0:3] - [0.0, 0.0, 1.0])
     assert errors["fullgp"] < 0.5 * errors["nominal"], errors
+
+
+def test_qp_failure_falls_back_to_the_clamped_lqr():
+    """A neighbour sitting on the drone makes the first SQP subproblem infeasible: the command is
+    the clamped LQR of the hover model (truth: scipy's DARE on the independent model of
+    tests/mpc_truth.py), the prediction is NaN and the result says so."""
+    params = _params()
+    ctrl = NonlinearMpcController(params, _tight_nmpc())
+    x0 = np.zeros(12)
+    x0[0] = 0.5  # large enough that the LQR command saturates
+    nb = np.tile(x0[0:3] + [0.0, 0.0, 0.01], (N + 1, 1))
+    res = ctrl.step(0.0, x0, np.zeros((N + 1, 6)), nb)
+    assert res.status.startswith("qp_failed") and "infeasible" in res.status, res.status
+    assert res.fallback_used and not res.success
+    assert np.all(np.isnan(res.predicted_states))
+    np.testing.assert_allclose(res.u_sq, hover_input_sq(params.model) * (1.0 + clamped_lqr(params, x0)), rtol=1e-6)
+    lo, hi = params.model.input_bounds_radps2
+    assert np.any(np.isclose(res.u_sq, hi)) or np.any(np.isclose(res.u_sq, lo)), "premise: clamped"
+
+
+def test_sqp_out_of_iterations_reports_failure_and_uses_the_iterate():
+    """One Gauss-Newton step from the reference cannot converge on a 0.5 m error: ``success`` is
+    false, there is no fallback, and the command is the iterate's first input within the rotor limits."""
+    params = _params()
+    nmpc = NmpcParams(sqp=SqpSettings(max_iterations=1, tolerance=1e-9), osqp=_tight_nmpc().osqp)
+    ctrl = NonlinearMpcController(params, nmpc)
+    x0 = np.zeros(12)
+    x0[0] = 0.5
+    res = ctrl.step(0.0, x0, _hover_ref(z=0.0), None)
+    assert res.status == "max_iterations" and res.iterations == 1
+    assert not res.success and not res.fallback_used
+    lo, hi = params.model.input_bounds_radps2
+    np.testing.assert_allclose(res.u_sq, np.clip(res.predicted_inputs_sq[0], lo, hi), rtol=1e-12)
+    assert res.primal_residual > 1e-6  # the nonlinear defect the missing iterations would have closed
