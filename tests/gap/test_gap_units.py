@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.signal import StateSpace, lsim
 
 from lingp_mpc_ros.errors import ParameterError
 from lingp_mpc_ros.flightdata import FlightData
@@ -33,13 +34,21 @@ def test_bias_recovered_with_uncertainty():
     assert np.allclose(fit.gains, truth, atol=1e-5)  # noise-free in x, y; 2e-4 N thrust noise in z
 
 
+def _first_order_lag(t_s, u, tau_s):
+    """Truth: the continuous lag tau y' = u - y, y(t_0) = u_0, simulated by scipy with the input held
+    over each sample step (the thrust command is piecewise constant)."""
+    system = StateSpace([[-1.0 / tau_s]], [[1.0 / tau_s]], [[1.0]], [[0.0]])
+    _, y, _ = lsim(system, u, t_s - t_s[0], X0=[u[0]], interp=False)
+    return y
+
+
 def test_motor_lag_time_constant_recovered():
     base = _hover_flight()
     data = build_gap_data([base])
-    from lingp_mpc_ros.gap.effects.signals import lowpass
-
     tau = 0.05
-    lagged = lowpass(data, data.thrust_n, tau)
+    lagged = np.empty_like(data.thrust_n)
+    for seg in data.segment_slices():
+        lagged[seg] = _first_order_lag(data.t_s[seg], data.thrust_n[seg], tau)
     target = data.body_z * (lagged - data.thrust_n)[:, None]
     fit = MotorLag().fit(data, target, data.train)
     assert fit.params()["tau_s"] == pytest.approx(tau, rel=0.02)

@@ -21,9 +21,9 @@ def lowpass(data: GapData, values: np.ndarray, time_constant_s: float) -> np.nda
         if x.size < 2:
             continue
         alpha = float(np.exp(-np.median(data.dt_s[seg]) / time_constant_s))
-        # y[k] = alpha y[k-1] + (1 - alpha) x[k-1], y[0] = x[0]
-        y, _ = lfilter([0.0, 1.0 - alpha], [1.0, -alpha], x, zi=[alpha * x[0]])
-        y[0] = x[0]
+        # y[k] = alpha y[k-1] + (1 - alpha) x[k-1], y[0] = x[0]: in lfilter's transposed form
+        # y[0] is the initial state itself, so the state that starts at rest is x[0].
+        y, _ = lfilter([0.0, 1.0 - alpha], [1.0, -alpha], x, zi=[x[0]])
         out[seg] = y
     return out
 
