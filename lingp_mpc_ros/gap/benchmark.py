@@ -8,7 +8,9 @@ differentiated from it, the commanded thrust, the reference. The diagnosis sees 
 
 Kinds: ``none`` (no effect), ``single`` (one library effect), ``two`` (two effects),
 ``outside`` (a force no candidate models: a lateral gust field fixed in the room) and
-``shape`` (downwash of another shape than the library's).
+``shape`` (a downwash outside the library's jet family: see :func:`other_shape_downwash_z_n`).
+
+Magnitudes of the simulator's own effects are relative to its calibrated values in params/sim.yaml.
 """
 
 from __future__ import annotations
@@ -102,23 +104,53 @@ def draw_cases(n_cases: int, seed: int) -> list[BenchmarkCase]:
     return cases
 
 
+def other_shape_downwash_z_n(d_m: np.ndarray, amplitude_n: float, width_m: float = 0.05,
+                             reach_m: float = 0.8) -> np.ndarray:
+    """A downwash outside the library's family: f_z (N) on a drone from each neighbour at ``d_m`` (..., 3).
+
+    f_z = -A (1 + (d_xy / w)^2)^-2 max(0, 1 - d_z / reach) for d_z > 0: polynomial tails across
+    (the library: Gaussian), a constant width and a linear fade with height (the library: a
+    width growing with d_z and an exponential decay), no rise near d_z = 0.
+    """
+    d = np.asarray(d_m, dtype=float)
+    dz = d[..., 2]
+    across = (1.0 + (d[..., 0] ** 2 + d[..., 1] ** 2) / width_m ** 2) ** -2
+    return np.where(dz > 0.0, -amplitude_n * across * np.clip(1.0 - dz / reach_m, 0.0, None), 0.0)
+
+
+def _other_shape_hook(amplitude_n: float):
+    def hook(t, s):
+        p = np.asarray(s.position_m, dtype=float)
+        out = np.zeros((len(s.names), 3))
+        out[:, 2] = other_shape_downwash_z_n(p[None, :, :] - p[:, None, :], amplitude_n).sum(axis=1)
+        return out
+
+    return hook
+
+
 def _hidden_overrides(case: BenchmarkCase) -> tuple[dict, list]:
     """Simulator overrides and extra external forces realising the case's hidden effects."""
+    from sim_bridge.config import load_sim_config
+
+    calibrated = load_sim_config().effects
     ov: dict = {"effects": {}, "mocap": {}, "drones": {}}
     hooks = []
     sign = 1.0 if case.seed % 2 else -1.0
     for e in case.effects:
         u = case.magnitudes[e]
-        if e == "downwash":
-            real = {"amplitude_n": 0.2058 * (0.7 + 0.8 * u)}
-            if case.kind == "shape":
-                real.update({"width_0_m": 0.06, "width_slope": 0.0, "decay_m": 0.25, "rise_m": 0.05})
+        if e == "downwash" and case.kind == "shape":
+            # About the calibrated preset of a 27 g drone directly below at d_z = 0.3 m (0.09 N), same spread.
+            amp = 0.155 * (0.7 + 0.8 * u)
+            hooks.append(("other_shape_downwash", _other_shape_hook(amp)))
+        elif e == "downwash":
+            real = {"amplitude_n": calibrated.downwash.realistic.amplitude_n * (0.7 + 0.8 * u)}
             ov["effects"]["downwash"] = {"enabled": True, "preset": "realistic", "realistic": real}
         elif e == "ground_effect":
             ov["effects"]["ground_effect"] = {"enabled": True, "coeff": 6.0 + 9.0 * u}
         elif e == "rotor_drag":
             k = 1.5 + 2.0 * u
-            ov["effects"]["rotor_drag"] = {"enabled": True, "coeff_xy": 9.1785e-7 * k, "coeff_z": 10.311e-7 * k}
+            drag = calibrated.rotor_drag
+            ov["effects"]["rotor_drag"] = {"enabled": True, "coeff_xy": drag.coeff_xy * k, "coeff_z": drag.coeff_z * k}
         elif e == "motor_lag":
             ov["drones"]["motor_tau_s"] = 0.03 + 0.05 * u
         elif e == "thrust_scale":
