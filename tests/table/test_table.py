@@ -59,11 +59,15 @@ def test_quick_run_writes_every_row_and_column(quick_run):
         assert (quick_run / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_oracle_beats_nominal_on_realistic_at_dz_03(quick_run):
+def test_oracle_beats_nominal_on_realistic_at_dz_03(quick_run, swaps):
     rows = json.loads((quick_run / "table1.json").read_text())["rows"]
     # The oracle knows the true force of the last period; nominal LinMPC knows none. Measured
     # 2.0 mm against 10.8 mm (seed 0); asserted: at least 2x better.
     assert rows["oracle"]["columns"]["0.3"]["mean"] * 2.0 <= rows["linmpc"]["columns"]["0.3"]["mean"]
+    # The nominal cell is the swap `lingp fly --controller linmpc` flies (same plan, preset, seed,
+    # controllers): equal up to the JSON's rounding.
+    fly = json.loads(swaps["linmpc"][0])
+    assert rows["linmpc"]["columns"]["0.3"]["mean"] == pytest.approx(fly["rms_z_error_m"], rel=1e-9)
 
 
 def test_episode_returns_the_lower_drones_samples_and_a_finite_cost():
@@ -90,7 +94,10 @@ def test_episode_returns_the_lower_drones_samples_and_a_finite_cost():
     truth = episode.last_result.interaction_force_n[:, i_low, 2]
     t_hold = (log.t_s[:-1] >= plan.metric_window_s[1] - 1.0) & (log.t_s[:-1] <= plan.metric_window_s[1])
     assert np.median(outcome.force_z_n[at_x]) < -0.03
-    assert abs(np.median(outcome.force_z_n[at_x]) - np.median(truth[t_hold])) < 0.02
+    # Measured -0.0822 N against the truth's -0.0824 N (0.3 %); the samples scatter by 0.3 mN (std)
+    # and the truth varies by 0.25 mN over the hold: 2 % of the force.
+    truth_n = np.median(truth[t_hold])
+    assert abs(np.median(outcome.force_z_n[at_x]) - truth_n) < 0.02 * abs(truth_n)
     # J (m^2) is the mean squared z error over the flight's metric window: the square of the
     # RMS z error that compute_metrics reports for the same window (to rounding).
     assert outcome.tracking_cost == pytest.approx(outcome.info["rms_z_error_m"] ** 2, rel=1e-9)
