@@ -26,3 +26,36 @@ def test_diagnose_bad_file_exits_2(tmp_path, capsys):
     bad.write_text("a,b\n1,2\n")
     assert main(["gap", "diagnose", "--real", str(bad), "--out", str(tmp_path / "o")]) == 2
     assert "unknown CSV flight-log schema" in capsys.readouterr().err
+
+
+def test_benchmark_cli_writes_the_summary_and_the_real_cross_flight_validation(real_data_dir, tmp_path, capsys):
+    """``lingp gap benchmark`` with two short cases (one downwash, one without effect) and the real
+    cross-flight validation on the NanoBench pair only (a directory holding just those two logs).
+
+    Bounds: no false alarm on the no-effect case; fitted on one NanoBench flight, the effects shrink
+    the other flight's residual RMS by at least 10 % (measured 19 % and 33 %: rotor drag and a constant
+    offset carry over between flights of one vehicle).
+    """
+    real = tmp_path / "real" / "nanobench"
+    real.mkdir(parents=True)
+    for name in ("B2_circle_fast_rep1.csv", "B3_figure8_slow_rep1.csv"):
+        (real / name).symlink_to(real_data_dir / "nanobench" / name)
+    out = tmp_path / "bench"
+    capsys.readouterr()
+    assert main(["gap", "benchmark", "--cases", "2", "--duration", "10", "--out", str(out),
+                 "--real-dir", str(tmp_path / "real")]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    summary = json.loads((out / "benchmark.json").read_text())
+    assert printed["by_kind"] == summary["by_kind"]
+    assert [c["kind"] for c in summary["cases"]] == ["single", "none"]
+    assert summary["cases"][0]["hidden"] == ["downwash"]
+    assert summary["no_effect_cases"] == 1 and summary["false_alarms"] == 0
+    cross = summary["cross_flight_real"]
+    assert sorted((c["fit_on"], c["eval_on"]) for c in cross) == [
+        ("nanobench/B2_circle_fast_rep1.csv", "nanobench/B3_figure8_slow_rep1.csv"),
+        ("nanobench/B3_figure8_slow_rep1.csv", "nanobench/B2_circle_fast_rep1.csv")]
+    for c in cross:
+        assert c["effects"] and c["after_g"] <= 0.9 * c["before_g"], c
+    md = (out / "benchmark.md").read_text()
+    assert md.startswith("# Gap-diagnosis benchmark") and "| single | 1 |" in md and "| none | 1 | 1 |" in md
+    assert "Cross-flight validation on real data:" in md
