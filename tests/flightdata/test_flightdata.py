@@ -16,6 +16,7 @@ from lingp_mpc_ros.flightdata import (
     force_samples,
     interaction_samples,
     load_flight,
+    load_flightdata_params,
 )
 
 G = 9.81
@@ -175,10 +176,12 @@ def test_load_errors(tmp_path):
 
 
 def test_real_neural_swarm_medians_match_readme(real_data_dir):
+    # The loaders' constants as the CLI reads them (params/gp.yaml): mass, thrust polynomial, lag.
+    params = load_flightdata_params()
     ns = real_data_dir / "neural-swarm"
-    flights = [load_flight(ns / f"dc19_random_walk_small_small_{n}_04.csv")[0] for n in ("cf50", "cf51")]
+    flights = [load_flight(ns / f"dc19_random_walk_small_small_{n}_04.csv", params)[0] for n in ("cf50", "cf51")]
     assert [f.name for f in flights] == ["cf50", "cf51"]
-    s = interaction_samples(flights)
+    s = interaction_samples(flights, params)
     med = binned_residual_medians(s.d_m, s.f_a_n[:, 2])
     # README: about -7.6 to -10 g directly below, about -4 g at 5-10 cm, about -0.5 g elsewhere
     assert -10.0 <= med["below_5cm"].median_g <= -7.5
@@ -189,12 +192,13 @@ def test_real_neural_swarm_medians_match_readme(real_data_dir):
 
 def test_real_imrclab_and_nanobench_thrust_models(real_data_dir):
     # kf * omega^2 from the measured RPM should leave a near-zero mean residual in free flight
-    fd = load_flight(real_data_dir / "imrclab" / "flights" / "brushed_jana00_figure8_h0.7.csv")[0]
+    params = load_flightdata_params()
+    fd = load_flight(real_data_dir / "imrclab" / "flights" / "brushed_jana00_figure8_h0.7.csv", params)[0]
     assert fd.source == "imrclab" and fd.rpm is not None
-    fs = force_samples(fd)
+    fs = force_samples(fd, params)
     assert fs.method == "savgol"
     assert abs(np.median(fs.f_a_n[:, 2])) / 9.80665e-3 < 1.0  # grams
-    nb = load_flight(real_data_dir / "nanobench" / "B3_figure8_slow_rep1.csv")[0]
-    fs = force_samples(nb)
+    nb = load_flight(real_data_dir / "nanobench" / "B3_figure8_slow_rep1.csv", params)[0]
+    fs = force_samples(nb, params)
     air = fs.position_m[:, 2] > 0.2
     assert abs(np.median(fs.f_a_n[air, 2])) / 9.80665e-3 < 1.0
