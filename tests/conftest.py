@@ -42,6 +42,14 @@ def real_data_dir() -> Path:
     assert REAL_DATA.is_dir(), f"real flight data expected at {REAL_DATA}"
     return REAL_DATA
 
+def sim_yaml() -> dict:
+    """params/sim.yaml's ``ros__parameters`` as the file states them (read with yaml, not through sim_bridge)."""
+    import yaml
+
+    with (REPO_ROOT / "params" / "sim.yaml").open(encoding="utf-8") as stream:
+        return yaml.safe_load(stream)["/sim_bridge"]["ros__parameters"]
+
+
 def run_cli(capsys, argv: list[str]) -> str:
     capsys.readouterr()
     code = main(argv)

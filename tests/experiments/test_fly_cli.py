@@ -10,17 +10,11 @@ import math
 
 import numpy as np
 import pytest
-import yaml
 
 from lingp_mpc_ros.control import load_mpc_params
 from lingp_mpc_ros.errors import DataError
 from lingp_mpc_ros.flightdata import force_samples, load_flight
-from tests.conftest import REPO_ROOT, run_cli
-
-
-def _sim_yaml() -> dict:
-    with (REPO_ROOT / "params" / "sim.yaml").open(encoding="utf-8") as stream:
-        return yaml.safe_load(stream)["/sim_bridge"]["ros__parameters"]
+from tests.conftest import run_cli, sim_yaml
 
 
 def _fly(capsys, tmp_path, *extra):
@@ -45,7 +39,7 @@ def test_fly_pid_tracks_within_bounds_and_logs_setpoints(capsys, tmp_path):
     assert m["controller"] == "pid" and m["preset"] == "realistic"
     assert m["rms_z_error_m"] < 0.05 and m["max_abs_z_error_m"] < 0.15, m
     assert m["min_separation_m"] > 0.25
-    assert m["max_tilt_rad"] <= _sim_yaml()["onboard_pid"]["max_tilt_rad"]
+    assert m["max_tilt_rad"] <= sim_yaml()["onboard_pid"]["max_tilt_rad"]
     assert math.isnan(m["max_command_sq"])
     assert (m["solver_failures"], m["lqr_fallbacks"], m["nominal_fallbacks"], m["hold_steps"]) == (0, 0, 0, 0)
     counts = _topic_counts(bag)
@@ -78,7 +72,7 @@ def test_fly_paper_preset_applies_the_gym_formula(capsys, tmp_path):
     samples = force_samples(lower)
     above = np.stack([np.interp(samples.t_s, upper.t_s, upper.position_m[:, i]) for i in range(3)], axis=1)
     d = above - samples.position_m
-    sim = _sim_yaml()
+    sim = sim_yaml()
     c = sim["effects"]["downwash"]["paper"]
     r_prop = sim["models"][sim["drones"]["cf2"]["model"]]["prop_radius_m"]
     dz, dxy = d[:, 2], np.hypot(d[:, 0], d[:, 1])

@@ -4,26 +4,22 @@ from __future__ import annotations
 
 import importlib.util
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
 from sim_bridge.config import DownwashParams, PaperDownwashParams, load_sim_config
 from sim_bridge.downwash import DownwashModel, realistic_force_z_n
 from sim_bridge.swarm_sim import Scenario
+from tests.conftest import REPO_ROOT, sim_yaml
 
 R_PROP = 0.0231
-REPO = Path(__file__).resolve().parents[2]
 GRAM_N = 9.80665e-3
 
 
 def realistic_constants() -> dict:
-    """The ``realistic`` preset's constants as params/sim.yaml states them (read here, not through sim_bridge)."""
-    with (REPO / "params" / "sim.yaml").open(encoding="utf-8") as stream:
-        doc = yaml.safe_load(stream)
-    return doc["/sim_bridge"]["ros__parameters"]["effects"]["downwash"]["realistic"]
+    """The ``realistic`` preset's constants as params/sim.yaml states them."""
+    return sim_yaml()["effects"]["downwash"]["realistic"]
 
 
 def realistic_formula(dz, dxy, upper_mass_kg, c):
@@ -98,7 +94,7 @@ def test_calibration_tool_recovers_the_formula_it_fits():
     (1.4 cm) lies inside the first 5 cm bin, so only its order is identified (measured +28..+61 %):
     factor 2.
     """
-    spec = importlib.util.spec_from_file_location("calibrate_downwash", REPO / "tools" / "calibrate_downwash.py")
+    spec = importlib.util.spec_from_file_location("calibrate_downwash", REPO_ROOT / "tools" / "calibrate_downwash.py")
     tool = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(tool)
     c = realistic_constants()
