@@ -82,7 +82,6 @@ class MocapStream:
 
     def _measure(self, step: int, position_m: np.ndarray, quaternion_xyzw: np.ndarray) -> None:
         p = self.params
-        n = len(self.names)
         # The simulator replaces its state arrays every step (never writes into them): no copies.
         pos = position_m
         quat = quaternion_xyzw

@@ -96,7 +96,6 @@ class MpcProblem:
     def __init__(self, params: MpcParams, horizon: int | None = None) -> None:
         self.params = params
         self.horizon = int(params.horizon if horizon is None else horizon)
-        n = self.horizon
         quad = params.model
         self.model: DiscreteModel = discretize_hover(quad, params.control_period_s)
         self.u_hover_sq = quad.hover_input_radps2

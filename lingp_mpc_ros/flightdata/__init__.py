@@ -18,7 +18,7 @@ from lingp_mpc_ros.flightdata.importers import (
     load_neural_swarm,
     register_loader,
 )
-from lingp_mpc_ros.flightdata import mcap_loader as _mcap_loader  # registers the .mcap reader
+from lingp_mpc_ros.flightdata import mcap_loader as _mcap_loader  # noqa: F401  (importing it registers the .mcap reader)
 from lingp_mpc_ros.flightdata.residuals import RegionMedian, binned_residual_medians, region_masks
 from lingp_mpc_ros.flightdata.samples import (
     ForceSamples,

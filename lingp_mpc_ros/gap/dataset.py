@@ -19,7 +19,7 @@ import numpy as np
 
 from lingp_mpc_ros.errors import DataError
 from lingp_mpc_ros.flightdata import FlightData, FlightDataParams
-from lingp_mpc_ros.flightdata.samples import GRAVITY_MPS2, savgol_derivative, segments
+from lingp_mpc_ros.flightdata.samples import GRAVITY_MPS2, savgol_derivative
 from lingp_mpc_ros.gap.config import GapParams
 
 GRAM_N = 9.80665e-3

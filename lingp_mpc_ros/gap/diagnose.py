@@ -21,9 +21,9 @@ from lingp_mpc_ros.gap.config import GapParams
 from lingp_mpc_ros.gap.dataset import GRAM_N, GapData, build_gap_data
 from lingp_mpc_ros.gap.effects import CandidateEffect, FittedEffect
 from lingp_mpc_ros.gap.openloop import kstep_rms_m
-from lingp_mpc_ros.gap.selection import CandidateScore, select_effects
+from lingp_mpc_ros.gap.selection import select_effects
 from lingp_mpc_ros.gap.structure import explained_fraction, fit_structure
-from lingp_mpc_ros.gap.where import Region, locate_regions
+from lingp_mpc_ros.gap.where import locate_regions
 
 NO_GAP = "no_significant_gap"
 EXPLAINED = "explained"

@@ -11,7 +11,6 @@ from conftest import tight_params
 from lingp_mpc_ros.control import (
     LinMpcController,
     MpcParams,
-    StepData,
     finite_horizon_gains,
     load_mpc_params,
 )

@@ -25,7 +25,6 @@ G = 9.81
 def _synthetic_flight(name, t_s, pos_fn, vel_fn, acc_fn, f_a_fn, mass_kg=0.03, rng=None, logged=False):
     """A tilted drone whose thrust is chosen so that the residual is exactly f_a_fn(t)."""
     rng = rng or np.random.default_rng(0)
-    n = t_s.shape[0]
     rot = Rotation.from_euler("xyz", np.stack([0.1 * np.sin(t_s), 0.05 * np.cos(2 * t_s), 0.3 * t_s], 1))
     quat = rot.as_quat()  # scalar last, (x, y, z, w)
     body_z = rot.as_matrix()[:, :, 2]

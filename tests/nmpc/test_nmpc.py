@@ -66,7 +66,7 @@ def _single_shooting_cost(ctrl, x0, ref, us, force_fn=None):
     """Cost of the inputs rolled out with the reference RK4 model (independent of the SQP)."""
     p = ctrl.problem
     model = ctrl.params.model
-    x_ref, u_ref = ctrl_ref = None, None
+    x_ref, u_ref = None, None
     from lingp_mpc_ros.control.reference import reference_states
 
     x_ref, u_ref = reference_states(ref, ctrl.horizon, model.gravity_mps2)

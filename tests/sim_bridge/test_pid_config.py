@@ -9,7 +9,6 @@ from sim_bridge.commands import SetpointCommand
 from sim_bridge.config import load_sim_config, DroneParams, PidGains
 from sim_bridge.errors import SimConfigError
 from sim_bridge.onboard_pid import OnboardPid
-from sim_bridge.swarm_sim import Scenario
 
 
 @pytest.mark.parametrize("effects_off", [True, False])
