@@ -284,11 +284,21 @@ class WithMessageInfo:
 
 
 def spin_for(executor: Executor, timeout_s: float) -> None:
-    """Run every callback that is ready, or becomes ready within ``timeout_s`` (s of wall time; 0 =
-    only what is ready now), then return. Raises ``ExternalShutdownException`` when the context
-    was shut down."""
-    # A future that never completes: the executor runs events until the timeout, not one callback.
-    executor.spin_until_future_complete(Future(), timeout_sec=timeout_s)
+    """Run the callbacks that are ready or become ready for ``timeout_s`` (s of wall time, > 0),
+    then return. Raises ``ExternalShutdownException`` when the context was shut down.
+
+    The EventsExecutor's own timeout only ends a wait for an event: while events keep coming
+    it goes on, and the lockstep's nodes in one process keep each other busy forever (a
+    ``node_container`` ignored SIGINT that way). A timer thread completes the future it spins
+    on at the deadline, which stops it between two callbacks.
+    """
+    deadline = Future()
+    timer = threading.Timer(timeout_s, deadline.set_result, args=(None,))
+    timer.start()
+    try:
+        executor.spin_until_future_complete(deadline, timeout_sec=timeout_s)
+    finally:
+        timer.cancel()
 
 
 def spin_until(executor: Executor, until: Callable[[], bool], settings: BackgroundSettings = BackgroundSettings(0.0, 0)) -> None:
@@ -296,7 +306,8 @@ def spin_until(executor: Executor, until: Callable[[], bool], settings: Backgrou
 
     ``settings`` of a node off the critical path (:class:`BackgroundSettings`) batch its
     wake-ups and nice the process; by default every message is handled as it arrives. Slices
-    last at most ``STOP_POLL_PERIOD_S``, so ``until()`` is seen that soon.
+    last at most ``STOP_POLL_PERIOD_S``, so ``until()`` is seen that soon. A batched node sleeps
+    ``batch_period_s``, then handles what arrived, and what arrives, for as long again.
     """
     if settings.niceness:
         os.nice(settings.niceness)
@@ -306,7 +317,7 @@ def spin_until(executor: Executor, until: Callable[[], bool], settings: Backgrou
             spin_for(executor, STOP_POLL_PERIOD_S)
             continue
         time.sleep(settings.batch_period_s)
-        spin_for(executor, 0.0)
+        spin_for(executor, settings.batch_period_s)
 
 
 def wait_until(predicate: Callable[[], bool], timeout_s: float, stop: Callable[[], bool] = lambda: False,

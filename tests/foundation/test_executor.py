@@ -192,3 +192,29 @@ def test_a_callback_that_takes_the_message_info_gets_it_through_the_wrapper(cont
     assert isinstance(data, bytes) and before_ns <= info["source_timestamp"] <= time.time_ns()
     executor.shutdown()
     node.destroy_node()
+
+
+def test_a_slice_ends_on_time_while_the_nodes_keep_each_other_busy(context):
+    # The lockstep's nodes in one process feed each other without a pause (a node_container
+    # ignored SIGINT because a slice never ended): a node that answers its own topic.
+    node = rclpy.create_node("ex_loop", context=context)
+    publisher = node.create_publisher(Int32, "/ex/loop", QoSProfile(depth=10))
+    count = [0]
+
+    def answer(msg) -> None:
+        count[0] += 1
+        publisher.publish(Int32(data=msg.data + 1))
+
+    node.create_subscription(Int32, "/ex/loop", answer, QoSProfile(depth=10))
+    executor = make_executor(context)
+    executor.add_node(node)
+    spin_until(executor, lambda: publisher.get_subscription_count() > 0, "the subscription")
+    publisher.publish(Int32(data=0))
+    spin_until(executor, lambda: count[0] > 10, "the loop to run")
+    start, before = time.monotonic(), count[0]
+    spin_for(executor, 0.1)
+    # Bounded by the deadline plus one callback, far below the time a stuck slice would take.
+    assert time.monotonic() - start < 5.0
+    assert count[0] > before  # it did run the loop meanwhile
+    executor.shutdown()
+    node.destroy_node()

@@ -92,6 +92,10 @@ def bo_run(tmp_path_factory):
         except AssertionError:
             dump_force_samples(seen["sample"], tmp_path / "force_samples.csv")
             raise
+        # The samples and the results are different topics: the last samples may still be on their way.
+        announced = sum(r.n_force_samples for r in seen["result"])
+        probe.spin_until(lambda: sum(s.drone == LOWER for s in seen["sample"]) >= announced, 60.0,
+                         f"the {announced} force samples the results announce")
         last_version = max(m.version for m in seen["model"])
         probe.spin_until(lambda: any(m.valid and m.model_version == last_version for m in seen["lingp"]), 15.0,
                          f"a valid /{LOWER}/lingp of model version {last_version}")
