@@ -1,18 +1,13 @@
 """``lingp gp`` end to end: fit on the real pair, predict JSON, plot, and a clear error."""
 
 import json
-from pathlib import Path
-
-import pytest
 
 from lingp_mpc_ros.cli import main
 
-REAL_NS = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "real" / "neural-swarm"
 
-
-@pytest.mark.skipif(not REAL_NS.is_dir(), reason="real Neural-Swarm data not available")
-def test_fit_predict_plot(tmp_path, capsys):
-    files = [str(REAL_NS / f"dc19_random_walk_small_small_{n}_04.csv") for n in ("cf50", "cf51")]
+def test_fit_predict_plot(real_data_dir, tmp_path, capsys):
+    ns = real_data_dir / "neural-swarm"
+    files = [str(ns / f"dc19_random_walk_small_small_{n}_04.csv") for n in ("cf50", "cf51")]
     out = tmp_path / "m.npz"
     assert main(["gp", "fit", "--data", *files, "--out", str(out), "--num-inducing", "15"]) == 0
     capsys.readouterr()
@@ -28,9 +23,7 @@ def test_fit_predict_plot(tmp_path, capsys):
     assert png.stat().st_size > 1000
 
 
-def test_single_file_is_a_clear_error(tmp_path, capsys):
-    if not REAL_NS.is_dir():
-        pytest.skip("real data not available")
-    code = main(["gp", "fit", "--data", str(REAL_NS / "dc19_random_walk_small_small_cf50_04.csv"),
+def test_single_file_is_a_clear_error(real_data_dir, tmp_path, capsys):
+    code = main(["gp", "fit", "--data", str(real_data_dir / "neural-swarm" / "dc19_random_walk_small_small_cf50_04.csv"),
                  "--out", str(tmp_path / "m.npz")])
     assert code == 2 and "at least two drones" in capsys.readouterr().err
