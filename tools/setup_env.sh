@@ -3,7 +3,7 @@
 #   1. .venv (python3 -m venv, without pip: pip comes pinned from requirements.txt) on first use;
 #   2. the installer: uv, pinned in requirements.txt, put into the venv by the system python's pip.
 #      If that fails (or LINGP_INSTALLER=pip), the venv gets pip from ensurepip and pip installs
-#      everything instead: same pins, about half a minute slower;
+#      everything instead: the same pins, more slowly (README);
 #   3. the pinned Python dependencies of requirements.txt (ROS 2 Jazzy wheels included);
 #   4. the interface package msg_defs/ built with CMake (unity build: tools/msg_defs_unity.cmake)
 #      and installed into the venv prefix;
@@ -35,7 +35,7 @@ mark_done() { echo "$2" > "$venv/.stamp-$1"; }
 logged() {  # logged LOG CMD...: run CMD with its output in LOG; on failure show the log's end
   local log=$1
   shift
-  "$@" > "$log" 2>&1 || { say "FAILED ($log): $*"; tail -30 "$log"; return 1; }
+  "$@" > "$log" 2>&1 || { say "FAILED: ${*:1:3} ... (full log: $log)"; tail -30 "$log"; return 1; }
 }
 
 if [ ! -x "$venv/bin/python" ]; then
