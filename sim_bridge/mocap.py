@@ -16,9 +16,10 @@ from typing import NamedTuple
 import numpy as np
 from scipy.special import ndtri
 
+from lingp_mpc_ros.rotation import quaternion_multiply
+
 from sim_bridge.config import MocapParams
 from sim_bridge.noise import NormalBlocks
-from sim_bridge.rotation import quat_multiply
 
 
 class MocapSample(NamedTuple):
@@ -81,7 +82,6 @@ class MocapStream:
 
     def _measure(self, step: int, position_m: np.ndarray, quaternion_xyzw: np.ndarray) -> None:
         p = self.params
-        n = len(self.names)
         # The simulator replaces its state arrays every step (never writes into them): no copies.
         pos = position_m
         quat = quaternion_xyzw
@@ -92,7 +92,7 @@ class MocapStream:
         if p.position_std_m > 0:
             pos = pos + p.position_std_m * gauss[:, :3]
         if dq is not None:
-            quat = quat_multiply(dq, quat)
+            quat = quaternion_multiply(dq, quat)
         stamp = step / self.physics_rate_hz
         arrival_step = step + self.latency_steps
         arrival = arrival_step / self.physics_rate_hz

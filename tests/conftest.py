@@ -13,7 +13,17 @@ from lingp_mpc_ros.cli import main
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
-REAL_DATA = REPO_ROOT.parent / "shared" / "data" / "real"
+# The project's shared data sit next to the checkout; a git worktree elsewhere names them with LINGP_REAL_DATA.
+REAL_DATA = Path(os.environ.get("LINGP_REAL_DATA", REPO_ROOT.parent / "shared" / "data" / "real"))
+
+
+def pytest_collection_modifyitems(items) -> None:
+    # `node` marks every test that starts ROS 2 processes, so `pytest -m "not node"` is the fast
+    # loop: all that use the ros_graph fixture, and the modules that start them directly
+    # (their own `pytestmark = pytest.mark.node`).
+    for item in items:
+        if "ros_graph" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.node)
 
 
 @pytest.fixture
@@ -31,6 +41,14 @@ def real_data_dir() -> Path:
     # The logs are part of the project's shared data; a missing copy is a broken setup, not a skip.
     assert REAL_DATA.is_dir(), f"real flight data expected at {REAL_DATA}"
     return REAL_DATA
+
+def sim_yaml() -> dict:
+    """params/sim.yaml's ``ros__parameters`` as the file states them (read with yaml, not through sim_bridge)."""
+    import yaml
+
+    with (REPO_ROOT / "params" / "sim.yaml").open(encoding="utf-8") as stream:
+        return yaml.safe_load(stream)["/sim_bridge"]["ros__parameters"]
+
 
 def run_cli(capsys, argv: list[str]) -> str:
     capsys.readouterr()

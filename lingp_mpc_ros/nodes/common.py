@@ -1,26 +1,39 @@
-"""What every node of this package shares: start-up, shutdown, message-type lookup, QoS."""
+"""What every node of this package shares: start-up, the run loop, shutdown, message-type lookup, QoS.
+
+One concurrency model for every node: a process's nodes are spun by one rclpy
+``EventsExecutor`` (:func:`make_executor`) on the main thread, so their callbacks never run
+concurrently and need no locks among themselves. Work that must wait for data while the data
+callbacks go on (a GP fit, a BO episode flown through the graph, a service client waiting for
+its answer) runs on a thread of its own: a service callback that blocks is served by a helper
+node with its own executor thread (:class:`ServiceThread`); a long job is a worker thread that
+waits with :func:`wait_until`. Nothing runs on rclpy's multi-threaded executor.
+"""
 
 from __future__ import annotations
 
 import contextlib
 import dataclasses
 import importlib
-import math
+import inspect
 import os
 import signal
 import sys
+import threading
 import time
-from typing import Callable, Iterator, Sequence
+from typing import Any, Callable, Iterator, Mapping, Optional, Sequence
 
 import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import Executor, ExternalShutdownException, MultiThreadedExecutor
+from rclpy.context import Context
+from rclpy.executors import Executor, ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 
 from lingp_mpc_ros.errors import LingpError, ParameterError
-from lingp_mpc_ros.nodes.lean_executor import LeanExecutor
+from lingp_mpc_ros.params import flatten, node_params, unflatten
 
 
 #: Topics every node has; not data of the experiment (not replayed, not awaited in the recorder).
@@ -70,6 +83,48 @@ def qos_matching_publishers(node: Node, topic: str, depth: int = 1000) -> QoSPro
     )
 
 
+#: Parameters that take any type: ``cpus: 1`` in a YAML file or ``-p cpus:=1`` arrive as integers.
+DYNAMICALLY_TYPED = frozenset({"cpus"})
+
+
+class NodeParameters(dict):
+    """A node's parameter values in effect, by dotted name; a name its file lacks is an error naming the file."""
+
+    def __init__(self, values: dict[str, Any], where: str) -> None:
+        super().__init__(values)
+        self.where = where
+
+    def __missing__(self, name: str) -> Any:
+        raise ParameterError(f"{self.where}: no parameter {name!r}; the node's defaults are that file's values")
+
+    def nested(self) -> dict[str, Any]:
+        """The values as nested mappings (``ros__parameters`` layout), e.g. for a config dataclass builder."""
+        return unflatten(self)
+
+
+def declare_parameters(node: Node, file: str, section: str, defaults: Mapping[str, Any] | None = None) -> NodeParameters:
+    """Declare every parameter of ``section`` in ``params/<file>`` on ``node``, the file's values as defaults.
+
+    The one way a node of this package gets its parameters: a node started without
+    ``--params-file`` behaves as the file says, ``--params-file`` and ``-p name:=value`` override
+    as usual. Nested mappings become dotted names (``region.min_m``). ``defaults`` replaces
+    single file values (a caller's own arguments, e.g. ``lingp replay --rate``; None = keep
+    the file's). Returns the values in effect.
+    """
+    where = f"{file}:/{section}"
+    values = flatten(node_params(file, section))
+    given = {name: value for name, value in (defaults or {}).items() if value is not None}
+    unknown = sorted(set(given) - set(values))
+    if unknown:
+        raise ParameterError(f"{where}: no parameter(s) {unknown} to take a caller's default; it has {sorted(values)}")
+    values.update(given)
+    declared = {}
+    for name, default in values.items():
+        descriptor = ParameterDescriptor(dynamic_typing=name in DYNAMICALLY_TYPED)
+        declared[name] = node.declare_parameter(name, default, descriptor).value
+    return NodeParameters(declared, where)
+
+
 @dataclasses.dataclass(frozen=True)
 class BackgroundSettings:
     """How a node off the lockstep's critical path (recorder, estimator, mission) is run.
@@ -93,16 +148,14 @@ class BackgroundSettings:
     niceness: int
 
 
-def declare_background(node: Node) -> BackgroundSettings:
-    """Declare and check the parameters ``callback_batch_period_s`` and ``niceness`` of ``node``."""
-    settings = BackgroundSettings(float(node.declare_parameter("callback_batch_period_s", 0.02).value),
-                                  int(node.declare_parameter("niceness", 0).value))
-    name = node.get_name()
+def background_settings(params: NodeParameters) -> BackgroundSettings:
+    """The checked ``callback_batch_period_s`` and ``niceness`` of a node's parameters (:func:`declare_parameters`)."""
+    settings = BackgroundSettings(float(params["callback_batch_period_s"]), int(params["niceness"]))
     if not settings.batch_period_s >= 0.0:
-        raise ParameterError(f"{name}: parameter callback_batch_period_s={settings.batch_period_s!r}: "
+        raise ParameterError(f"{params.where}: parameter callback_batch_period_s={settings.batch_period_s!r}: "
                              "expected >= 0 s (0 = wake for every message)")
     if not 0 <= settings.niceness <= 19:
-        raise ParameterError(f"{name}: parameter niceness={settings.niceness!r}: expected 0..19 (0 = unchanged)")
+        raise ParameterError(f"{params.where}: parameter niceness={settings.niceness!r}: expected 0..19 (0 = unchanged)")
     return settings
 
 
@@ -123,17 +176,18 @@ def parse_cpus(text: str, field: str = "cpus") -> frozenset[int]:
 
 
 def pin_process(*nodes: Node) -> None:
-    """Declare ``cpus`` (taskset list, "" = any core) on each node and restrict this process to those cores.
+    """Restrict this process to the cores of the nodes' ``cpus`` parameter (taskset list, "" = any core).
 
     E.g. the lockstep's process on a core of its own, spared the migrations and cache misses of
     sharing every core with every process. Nodes that share a process
-    (:mod:`~lingp_mpc_ros.nodes.container`) must not ask for different cores.
+    (:mod:`~lingp_mpc_ros.nodes.container`) must not ask for different cores. Every node of this
+    package has ``cpus`` in its params file; a node without the parameter does not pin.
     """
     wanted = {}
     for node in nodes:
-        # Dynamically typed: `cpus: 1` in a YAML file or `-p cpus:=1` arrive as integers.
-        value = node.declare_parameter("cpus", "", ParameterDescriptor(dynamic_typing=True)).value
-        cores = parse_cpus(str(value), f"{node.get_name()}.cpus")
+        if not node.has_parameter("cpus"):
+            continue
+        cores = parse_cpus(str(node.get_parameter("cpus").value), f"{node.get_name()}.cpus")
         if cores:
             wanted[node.get_fully_qualified_name()] = cores
     if len(set(wanted.values())) > 1:
@@ -194,30 +248,83 @@ class StopOnSignals:
             signal.signal(sig, handler)
 
 
+def make_executor(context: Optional[Context] = None) -> Executor:
+    """The executor of a process's nodes: rclpy's C++ ``EventsExecutor``.
+
+    It dispatches each DDS event as it arrives instead of rebuilding a wait set per callback
+    (bench/bench_executor.py: ~2.7x less CPU per message than rclpy's SingleThreadedExecutor).
+    Spin it only through :func:`spin_for` (bounded slices): in rclpy 7.1.6 its ``spin()`` never
+    releases the GIL, so no other thread runs and no Python signal handler is called, and a
+    process that spins it that way neither answers nor stops. It supports no guard conditions
+    and no coroutine (``async def``) service callbacks; this package uses neither. A callback
+    that takes the message info must be wrapped in :class:`WithMessageInfo`.
+    """
+    return EventsExecutor(context=context)
+
+
+class WithMessageInfo:
+    """A subscription callback ``fn(message, info)`` that both of rclpy's executors can call.
+
+    rclpy decides from a callback's signature whether it gets the message info; its
+    SingleThreadedExecutor then calls ``callback(message, info)``, rclpy 7.1.6's EventsExecutor
+    ``callback((message, info))``, one tuple (a two-parameter function fails there with
+    ``SystemError: null argument to internal routine``). This wrapper declares the two
+    parameters and takes either call.
+    """
+
+    __signature__ = inspect.Signature([inspect.Parameter("message", inspect.Parameter.POSITIONAL_ONLY),
+                                       inspect.Parameter("info", inspect.Parameter.POSITIONAL_ONLY)])
+
+    def __init__(self, fn: Callable[[object, dict], None]) -> None:
+        self._fn = fn
+
+    def __call__(self, *args) -> None:
+        message, info = args[0] if len(args) == 1 else args
+        self._fn(message, info)
+
+
+def spin_for(executor: Executor, timeout_s: float) -> None:
+    """Run the callbacks that are ready or become ready for ``timeout_s`` (s of wall time, > 0),
+    then return. Raises ``ExternalShutdownException`` when the context was shut down.
+
+    The EventsExecutor's own timeout only ends a wait for an event: while events keep coming
+    it goes on, and the lockstep's nodes in one process keep each other busy forever (a
+    ``node_container`` ignored SIGINT that way). A timer thread completes the future it spins
+    on at the deadline, which stops it between two callbacks.
+    """
+    deadline = Future()
+    timer = threading.Timer(timeout_s, deadline.set_result, args=(None,))
+    timer.start()
+    try:
+        executor.spin_until_future_complete(deadline, timeout_sec=timeout_s)
+    finally:
+        timer.cancel()
+
+
 def spin_until(executor: Executor, until: Callable[[], bool], settings: BackgroundSettings = BackgroundSettings(0.0, 0)) -> None:
     """Run ``executor``'s callbacks until ``until()`` or the context shuts down.
 
     ``settings`` of a node off the critical path (:class:`BackgroundSettings`) batch its
-    wake-ups and nice the process; by default every message is handled as it arrives. Waits
-    last at most ``STOP_POLL_PERIOD_S``, so ``until()`` is seen that soon.
+    wake-ups and nice the process; by default every message is handled as it arrives. Slices
+    last at most ``STOP_POLL_PERIOD_S``, so ``until()`` is seen that soon. A batched node sleeps
+    ``batch_period_s``, then handles what arrived, and what arrives, for as long again.
     """
     if settings.niceness:
         os.nice(settings.niceness)
     context = executor.context
     while context.ok() and not until():
         if settings.batch_period_s <= 0.0:
-            executor.spin_once(timeout_sec=STOP_POLL_PERIOD_S)
+            spin_for(executor, STOP_POLL_PERIOD_S)
             continue
         time.sleep(settings.batch_period_s)
-        run_ready_callbacks(executor)
+        spin_for(executor, settings.batch_period_s)
 
 
 def wait_until(predicate: Callable[[], bool], timeout_s: float, stop: Callable[[], bool] = lambda: False,
                poll_s: float = 0.01) -> bool:
-    """From a thread other than the executor's (a worker, a service's own executor): whether
-    ``predicate()`` came true within ``timeout_s`` of wall time, polled every ``poll_s``;
-    gives up early once ``stop()``. In a coroutine callback use
-    :func:`~lingp_mpc_ros.nodes.lean_executor.poll_until` instead."""
+    """From a thread other than the executor's (a worker, a :class:`ServiceThread` callback):
+    whether ``predicate()`` came true within ``timeout_s`` of wall time, polled every ``poll_s``;
+    gives up early once ``stop()``."""
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline and not stop():
         if predicate():
@@ -226,58 +333,117 @@ def wait_until(predicate: Callable[[], bool], timeout_s: float, stop: Callable[[
     return predicate()
 
 
-def run_ready_callbacks(executor: LeanExecutor, deadline_s: float = math.inf) -> None:
-    """Run callbacks until a wait finds nothing ready (one wait takes one message per subscription)
-    or ``time.monotonic()`` passes ``deadline_s``."""
-    while time.monotonic() < deadline_s:
+class ServiceThread:
+    """Services whose callbacks block, on a helper node spun by an executor thread of its own.
+
+    E.g. ``/gp/refit`` (a fit of seconds) or ``/bo/run_episode`` (an episode flown through the
+    graph): the callback waits with :func:`wait_until` for what the owner's data callbacks
+    collect on the main thread, which go on meanwhile. Shared state between the two threads
+    needs a lock. Create the services on :attr:`node`, then :meth:`start`; :meth:`close` in the
+    owner's ``close()``.
+    """
+
+    def __init__(self, owner: Node, suffix: str) -> None:
+        self.node = rclpy.create_node(f"{owner.get_name()}_{suffix}", namespace=owner.get_namespace(),
+                                      context=owner.context)
+        self._executor = make_executor(owner.context)
+        self._executor.add_node(self.node)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._spin, daemon=True, name=f"{owner.get_name()}-{suffix}")
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def stopping(self) -> bool:
+        """Whether :meth:`close` was called (a waiting callback gives up)."""
+        return self._stop.is_set()
+
+    def _spin(self) -> None:
         try:
-            if not executor.run_ready(timeout_sec=0.0):
-                return
+            while not self._stop.is_set() and self.node.context.ok():
+                spin_for(self._executor, STOP_POLL_PERIOD_S)
         except ExternalShutdownException:
-            return  # SIGINT/SIGTERM shut the context down between two waits
+            pass
+
+    def close(self, timeout_s: float = 5.0) -> None:
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout=timeout_s)
+        self.node.destroy_node()
 
 
-def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None, threads: int = 1,
-             drain_on_stop_s: float = 0.0) -> int:
-    """Create a node, spin it until SIGINT/SIGTERM, then let it finish cleanly (:func:`run_nodes`)."""
-    return run_nodes([make_node], args, threads, drain_on_stop_s)
+def drain(executor: Executor, nodes: Sequence[Node], deadline_s: float) -> None:
+    """Handle what has already been delivered to ``nodes``, until a slice handles nothing or
+    ``time.monotonic()`` passes ``deadline_s``. Progress is what the nodes count in their
+    ``messages_handled`` (nodes without it are given one slice)."""
+    def handled() -> int:
+        return sum(getattr(node, "messages_handled", 0) for node in nodes)
+
+    while time.monotonic() < deadline_s:
+        before = handled()
+        try:
+            spin_for(executor, DRAIN_SLICE_S)
+        except ExternalShutdownException:
+            return  # the context was shut down meanwhile
+        if handled() == before:
+            return
 
 
-def run_nodes(make_nodes: Sequence[Callable[[], Node]], args: Sequence[str] | None = None, threads: int = 1,
+#: Wall time of one slice of :func:`drain` (s): what arrives later than this after the last
+#: message counts as new traffic, not as the backlog.
+DRAIN_SLICE_S = 0.05
+
+
+def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None, drain_on_stop_s: float = 0.0) -> int:
+    """Create a node, spin it until SIGINT/SIGTERM (or it finishes), then close it (:func:`run_nodes`)."""
+    return run_nodes([make_node], args, drain_on_stop_s)
+
+
+#: Exit code of a node with a job (``exit_code``) that a signal stopped before it finished.
+INTERRUPTED_EXIT_CODE = 130
+
+
+def run_nodes(make_nodes: Sequence[Callable[[], Node]], args: Sequence[str] | None = None,
               drain_on_stop_s: float = 0.0) -> int:
     """Create nodes in one process, spin them until SIGINT/SIGTERM, then let them finish cleanly.
 
-    Nodes that hold resources define ``close()``; it runs on every exit path so that,
-    e.g., the recorder always writes its MCAP summary. The nodes are spun by one
-    :class:`~lingp_mpc_ros.nodes.lean_executor.LeanExecutor`; ``threads > 1`` spins rclpy's
-    multi-threaded executor instead (for services that wait on background work); a node with
-    ``background`` settings (:func:`declare_background`, alone in its process) is spun with
-    them. Every node gets the ``cpus`` parameter (:func:`pin_process`). Signals stop the spin
-    between two callbacks (:class:`StopOnSignals`).
+    The one run loop of every executable. The nodes are spun by one :func:`make_executor` on
+    this thread (see the module docstring for the concurrency model). Nodes that hold resources
+    define ``close()``; it runs on every exit path so that, e.g., the recorder always writes its
+    MCAP summary. A node with a job to finish (the mission) has an ``exit_code`` attribute,
+    None while it runs: the loop ends when it is set and returns it (130 when a signal came
+    first). A node with ``background`` settings (:func:`background_settings`, alone in its
+    process) is spun with them. Every node gets the ``cpus`` parameter (:func:`pin_process`).
+    Signals stop the spin between two callbacks (:class:`StopOnSignals`).
 
     ``drain_on_stop_s`` > 0 (the recorder): after the signal the nodes first handle what has
-    already been delivered to them, for up to that long, so a recorder that runs behind the
-    stream still stores everything it was sent.
+    already been delivered to them (:func:`drain`), for up to that long, so a recorder that
+    runs behind the stream still stores everything it was sent.
     """
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     rclpy.init(args=list(sys.argv if args is None else args), signal_handler_options=SignalHandlerOptions.NO)
     nodes: list[Node] = []
     code = 0
+
+    def finished() -> Optional[int]:
+        codes = [n.exit_code for n in nodes if getattr(n, "exit_code", None) is not None]
+        return codes[0] if codes else None
+
     with StopOnSignals() as stop:
         try:
             for make_node in make_nodes:
                 nodes.append(make_node())
             pin_process(*nodes)
-            executor = MultiThreadedExecutor(num_threads=threads) if threads > 1 else LeanExecutor()
+            executor = make_executor()
             for node in nodes:
                 executor.add_node(node)
             background = [n.background for n in nodes if getattr(n, "background", None) is not None]
             if background and len(nodes) > 1:
                 raise LingpError("a node with background settings (callback_batch_period_s, niceness) must run alone in its process")
             with stop.interruptible():
-                spin_until(executor, stop, *background)
+                spin_until(executor, lambda: stop() or finished() is not None, *background)
             if drain_on_stop_s > 0.0:
-                run_ready_callbacks(executor, time.monotonic() + drain_on_stop_s)
+                drain(executor, nodes, time.monotonic() + drain_on_stop_s)
         except (KeyboardInterrupt, ExternalShutdownException):
             pass
         except LingpError as exc:
@@ -290,4 +456,6 @@ def run_nodes(make_nodes: Sequence[Callable[[], Node]], args: Sequence[str] | No
                     close()
                 node.destroy_node()
             rclpy.try_shutdown()
+    if code == 0 and any(hasattr(n, "exit_code") for n in nodes):
+        code = finished() if finished() is not None else INTERRUPTED_EXIT_CODE
     return code

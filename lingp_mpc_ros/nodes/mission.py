@@ -13,14 +13,15 @@ ended it publishes ``/mission/done`` and exits with code 0. Before the first pha
 topics among them, so the bag holds the whole flight (nothing moves before: the controllers
 wait for their references, the bridge for them).
 
-Parameters: params/nodes.yaml ``/mission``.
+Parameters: params/nodes.yaml ``/mission`` and params/planner.yaml ``/planner`` (``swap.dz_m``: the
+swaps' height difference).
 """
 
 from __future__ import annotations
 
 import json
-import sys
 import time
+from typing import Optional
 
 import numpy as np
 from lingp_mpc_msgs.msg import LinearizedGP, TrajectoryReference
@@ -33,40 +34,43 @@ from rclpy.qos import QoSProfile
 from std_msgs.msg import String
 
 from lingp_mpc_ros.errors import LingpError, ParameterError
-from lingp_mpc_ros.experiments.fly_params import load_fly_params
+from lingp_mpc_ros.roles.fly_params import load_fly_params
 from lingp_mpc_ros.experiments.mission import Phase, schedule
 from lingp_mpc_ros.experiments.plans import collect_plan, swap_plan
 from lingp_mpc_ros.interfaces import fill_ros_message, trajectory_reference_msg
 from lingp_mpc_ros.interfaces.cdr_state import decode_odometry
 from lingp_mpc_ros.nodes.common import (
-    INFRASTRUCTURE_TOPICS, LATCHED_QOS, StopOnSignals, declare_background, pin_process, spin_until,
+    INFRASTRUCTURE_TOPICS, LATCHED_QOS, background_settings, declare_parameters, run_node,
 )
-from lingp_mpc_ros.planning import load_planner_params
+from lingp_mpc_ros.planning import planner_params_from_mapping
 
 
 class MissionNode(Node):
     def __init__(self) -> None:
         super().__init__("mission")
-        self.phases = [Phase.parse(p) for p in self.declare_parameter("phases", ["collect"]).value if p]
-        self.dz_m = float(self.declare_parameter("dz_m", 0.3).value)
-        self.transition_s = float(self.declare_parameter("transition_s", 3.0).value)
-        self.lead_s = float(self.declare_parameter("lead_s", 0.5).value)
-        self.refit_after_collect = bool(self.declare_parameter("refit_after_collect", True).value)
-        self.recorder_node = str(self.declare_parameter("recorder_node", "recorder").value)
-        self.recorder_wait_s = float(self.declare_parameter("recorder_wait_s", 30.0).value)
-        self.background = declare_background(self)
+        params = declare_parameters(self, "nodes.yaml", "mission")
+        self.phases = [Phase.parse(p) for p in params["phases"] if p]
+        self.transition_s = float(params["transition_s"])
+        self.lead_s = float(params["lead_s"])
+        self.refit_after_collect = bool(params["refit_after_collect"])
+        self.recorder_node = str(params["recorder_node"])
+        self.recorder_wait_s = float(params["recorder_wait_s"])
+        self.background = background_settings(params)
         if not self.phases:
             raise ParameterError("mission: parameter phases is empty; expected e.g. ['collect', 'swap:linmpc']")
         for name, value in (("transition_s", self.transition_s), ("lead_s", self.lead_s)):
             if not value > 0:
                 raise ParameterError(f"mission: parameter {name}={value!r}: expected > 0 s")
         self.fly = load_fly_params()
-        self.planner = load_planner_params()
+        # planner.yaml's section is the mission's too: -p swap.dz_m:=0.4 flies the swaps 0.4 m apart.
+        planner = declare_parameters(self, "planner.yaml", "planner")
+        self.planner = planner_params_from_mapping(planner.nested(), planner.where)
+        self.dz_m = self.planner.swap.dz_m
         self.drones = (self.fly.lower_drone, self.fly.upper_drone)
         self.positions: dict[str, np.ndarray] = {}
         self.t_s = -1.0
-        self.done = False
-        self.exit_code = 0
+        self.exit_code: Optional[int] = None  # set when the last phase ended; run_nodes then returns it
+        self._failed = False                  # a step failed (refit): the mission goes on, exits with 1
         self._index = -1
         self._current = None
         self._refit_future = None
@@ -112,7 +116,7 @@ class MissionNode(Node):
             # The planned end, not the instant this node noticed it (that depends on wall-clock timing).
             self._done_pub.publish(String(data=json.dumps({"t_end_s": self._t_end_s, "phases": len(self.phases)})))
             self.get_logger().info(f"mission done at t={self.t_s:.2f} s")
-            self.done = True
+            self.exit_code = 1 if self._failed else 0
             return
         phase = self.phases[self._index]
         sched = schedule(phase, self._plan(phase), self.positions, self.t_s + self.lead_s, self.transition_s,
@@ -150,7 +154,7 @@ class MissionNode(Node):
         return self._recording
 
     def _advance(self) -> None:
-        if self.done or len(self.positions) < len(self.drones) or self.t_s < 0:
+        if self.exit_code is not None or len(self.positions) < len(self.drones) or self.t_s < 0:
             return
         if self._current is None and self._index < 0 and not (self._recorder_ready() and self._lingp_ready):
             return
@@ -161,7 +165,7 @@ class MissionNode(Node):
             self._refit_future = None
             if result is None or not result.success:
                 self.get_logger().error(f"GP refit failed: {getattr(result, 'message', 'no answer')}")
-                self.exit_code = 1
+                self._failed = True
             else:
                 self.get_logger().info(f"GP model version {result.version} from {result.n_samples} samples")
             self._start_next()
@@ -175,7 +179,7 @@ class MissionNode(Node):
         if finished.phase.kind == "collect" and self.refit_after_collect:
             if not self._refit.wait_for_service(timeout_sec=5.0):
                 self.get_logger().error("/gp/refit is not available: going on without a model")
-                self.exit_code = 1
+                self._failed = True
                 self._start_next()
                 return
             # The samples of what was flown so far, the same in every run (the estimator may lag the sim).
@@ -185,32 +189,7 @@ class MissionNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
-    from rclpy.signals import SignalHandlerOptions
-
-    from lingp_mpc_ros.nodes.lean_executor import LeanExecutor
-
-    rclpy.init(args=list(sys.argv if args is None else args), signal_handler_options=SignalHandlerOptions.NO)
-    node = None
-    with StopOnSignals() as stop:
-        try:
-            node = MissionNode()
-            pin_process(node)
-            executor = LeanExecutor()
-            executor.add_node(node)
-            with stop.interruptible():
-                spin_until(executor, lambda: node.done or stop(), node.background)
-            return node.exit_code if node.done else 130
-        except (KeyboardInterrupt, ExternalShutdownException):
-            return 130
-        except LingpError as exc:
-            print(f"mission: error: {exc}", file=sys.stderr)
-            return 2
-        finally:
-            if node is not None:
-                node.destroy_node()
-            rclpy.try_shutdown()
+    return run_node(MissionNode, args)
 
 
 if __name__ == "__main__":

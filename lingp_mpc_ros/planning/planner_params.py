@@ -9,6 +9,7 @@ from typing import Any, Mapping
 
 from lingp_mpc_ros.errors import ParameterError
 from lingp_mpc_ros.params import build_nested_dataclass, node_params
+from lingp_mpc_ros.timing import load_timing
 
 
 def _triplet(owner: str, name: str, value: Any) -> tuple[float, float, float]:
@@ -76,11 +77,17 @@ class PlannerParams:
         _check_nonnegative("PlannerParams", self, ("control_period_s",), ("control_period_s",))
 
 
+#: Keys of params/planner.yaml that derive from params/timing.yaml.
+TIMING_KEYS = {"control_period_s": "control_period_s"}
+
+
 def planner_params_from_mapping(values: Mapping[str, Any], where: str) -> PlannerParams:
-    """Build :class:`PlannerParams` from a (nested) ``ros__parameters`` mapping."""
+    """Build :class:`PlannerParams` from a (nested) ``ros__parameters`` mapping and params/timing.yaml."""
+    values = load_timing().fill(values, TIMING_KEYS, where)
     return build_nested_dataclass(PlannerParams, values, where, {"swap": SwapParams, "pass_through": PassThroughParams})
 
 
 def load_planner_params(path: str | os.PathLike = "planner.yaml", node_name: str = "planner") -> PlannerParams:
-    """Read :class:`PlannerParams` (default params/planner.yaml, node /planner)."""
+    """Read :class:`PlannerParams` (default params/planner.yaml, node /planner); ``control_period_s``
+    is params/timing.yaml's control period."""
     return planner_params_from_mapping(node_params(path, node_name), f"{path}:/{node_name.lstrip('/')}")

@@ -16,7 +16,7 @@ from lingp_mpc_ros.flightdata import (
     force_samples,
     interaction_samples,
     load_flight,
-    quaternion_to_rotation,
+    load_flightdata_params,
 )
 
 G = 9.81
@@ -25,7 +25,6 @@ G = 9.81
 def _synthetic_flight(name, t_s, pos_fn, vel_fn, acc_fn, f_a_fn, mass_kg=0.03, rng=None, logged=False):
     """A tilted drone whose thrust is chosen so that the residual is exactly f_a_fn(t)."""
     rng = rng or np.random.default_rng(0)
-    n = t_s.shape[0]
     rot = Rotation.from_euler("xyz", np.stack([0.1 * np.sin(t_s), 0.05 * np.cos(2 * t_s), 0.3 * t_s], 1))
     quat = rot.as_quat()  # scalar last, (x, y, z, w)
     body_z = rot.as_matrix()[:, :, 2]
@@ -48,13 +47,6 @@ def _circle(radius=0.5, omega=1.5, z0=1.0):
     acc = lambda t: np.stack([-radius * omega**2 * np.cos(omega * t), -radius * omega**2 * np.sin(omega * t),
                               -0.1 * np.sin(t)], 1)
     return pos, vel, acc
-
-
-def test_quaternion_matches_scipy():
-    rng = np.random.default_rng(1)
-    q = rng.normal(size=(50, 4))
-    q /= np.linalg.norm(q, axis=1, keepdims=True)
-    np.testing.assert_allclose(quaternion_to_rotation(q), Rotation.from_quat(q).as_matrix(), atol=1e-12)
 
 
 def test_polynomial_hand_value():
@@ -182,11 +174,13 @@ def test_load_errors(tmp_path):
         interaction_samples([_pair(0.3)[0]])
 
 
-def test_real_neural_swarm_medians_match_readme(real_dir):
-    ns = real_dir / "neural-swarm"
-    flights = [load_flight(ns / f"dc19_random_walk_small_small_{n}_04.csv")[0] for n in ("cf50", "cf51")]
+def test_real_neural_swarm_medians_match_readme(real_data_dir):
+    # The loaders' constants as the CLI reads them (params/gp.yaml): mass, thrust polynomial, lag.
+    params = load_flightdata_params()
+    ns = real_data_dir / "neural-swarm"
+    flights = [load_flight(ns / f"dc19_random_walk_small_small_{n}_04.csv", params)[0] for n in ("cf50", "cf51")]
     assert [f.name for f in flights] == ["cf50", "cf51"]
-    s = interaction_samples(flights)
+    s = interaction_samples(flights, params)
     med = binned_residual_medians(s.d_m, s.f_a_n[:, 2])
     # README: about -7.6 to -10 g directly below, about -4 g at 5-10 cm, about -0.5 g elsewhere
     assert -10.0 <= med["below_5cm"].median_g <= -7.5
@@ -195,14 +189,15 @@ def test_real_neural_swarm_medians_match_readme(real_dir):
     assert med["below_5cm"].count > 300
 
 
-def test_real_imrclab_and_nanobench_thrust_models(real_dir):
+def test_real_imrclab_and_nanobench_thrust_models(real_data_dir):
     # kf * omega^2 from the measured RPM should leave a near-zero mean residual in free flight
-    fd = load_flight(real_dir / "imrclab" / "flights" / "brushed_jana00_figure8_h0.7.csv")[0]
+    params = load_flightdata_params()
+    fd = load_flight(real_data_dir / "imrclab" / "flights" / "brushed_jana00_figure8_h0.7.csv", params)[0]
     assert fd.source == "imrclab" and fd.rpm is not None
-    fs = force_samples(fd)
+    fs = force_samples(fd, params)
     assert fs.method == "savgol"
     assert abs(np.median(fs.f_a_n[:, 2])) / 9.80665e-3 < 1.0  # grams
-    nb = load_flight(real_dir / "nanobench" / "B3_figure8_slow_rep1.csv")[0]
-    fs = force_samples(nb)
+    nb = load_flight(real_data_dir / "nanobench" / "B3_figure8_slow_rep1.csv", params)[0]
+    fs = force_samples(nb, params)
     air = fs.position_m[:, 2] > 0.2
     assert abs(np.median(fs.f_a_n[air, 2])) / 9.80665e-3 < 1.0
