@@ -73,11 +73,13 @@ def _sleep_until(deadline: float) -> None:
 
 
 class Replayer(Node):
-    def __init__(self, bag: str | None = None, rate: float | None = None, topics: Sequence[str] | None = None, loop: bool | None = None) -> None:
+    def __init__(self, bag: str | None = None, rate: float | None = None, topics: Sequence[str] | None = None,
+                 loop: bool | None = None, wait_for_subscribers_s: float | None = None) -> None:
         super().__init__("replayer")
         # The arguments (None = params/nodes.yaml's) are defaults: -p still overrides them.
         p = declare_parameters(self, "nodes.yaml", "replayer",
-                               {"bag": bag, "rate": rate, "topics": list(topics) if topics else None, "loop": loop})
+                               {"bag": bag, "rate": rate, "topics": list(topics) if topics else None, "loop": loop,
+                                "wait_for_subscribers_s": wait_for_subscribers_s})
         self.bag_path = p["bag"]
         self.rate = float(p["rate"])
         chosen = list(p["topics"])
@@ -85,6 +87,9 @@ class Replayer(Node):
         self.wait_for_subscribers_s = float(p["wait_for_subscribers_s"])
         if not self.bag_path:
             raise ParameterError("replayer: parameter bag='': expected the path of an .mcap file")
+        if not self.wait_for_subscribers_s >= 0.0:
+            raise ParameterError(f"replayer: parameter wait_for_subscribers_s={self.wait_for_subscribers_s!r}: "
+                                 "expected a wait >= 0 s")
         if not self.rate > 0.0:
             raise ParameterError(f"replayer: parameter rate={self.rate!r}: expected a positive speed factor")
         info = bag_info(self.bag_path)
@@ -135,13 +140,13 @@ class Replayer(Node):
 
 
 def replay(bag: str | None, rate: float | None = None, topics: Sequence[str] | None = None, loop: bool | None = None,
-           args: Sequence[str] | None = None) -> int:
+           args: Sequence[str] | None = None, wait_for_subscribers_s: float | None = None) -> int:
     """Replay ``bag`` in this process (used by ``lingp replay`` and the ``replayer`` executable); None = params/nodes.yaml's."""
     rclpy.init(args=list(args) if args is not None else None, signal_handler_options=SignalHandlerOptions.NO)
     node = None
     with StopOnSignals() as stop:
         try:
-            node = Replayer(bag=bag, rate=rate, topics=topics, loop=loop)
+            node = Replayer(bag=bag, rate=rate, topics=topics, loop=loop, wait_for_subscribers_s=wait_for_subscribers_s)
             with stop.interruptible():
                 node.play(until=stop)
             node.get_logger().info(f"replayed {node.published} messages from {node.bag_path}")

@@ -42,17 +42,31 @@ def mission_plan() -> FlightPlan:
     return FlightPlan("swap", sched.tracks, sched.t_end_s, sched.metric_window_s)
 
 
-def start_graph(ros_graph, tmp_path: Path, model: Path, bag: Path, seed: int = 0, lingp_wait_s: float = 0.2,
-                layout: dict[str, tuple[str, ...]] | None = None):
+#: Wall-time waits (s) no machine, however busy, runs into: with these every tick waits for its
+#: inputs, so the flight is a pure function of the seed (the bridge's lockstep timeout outlasts
+#: the controllers' waits so that a slow controller is waited for, not stepped past).
+PATIENT_WAITS = {"lingp_wait_s": 30.0, "neighbour_wait_s": 30.0, "lockstep_timeout_s": 60.0}
+
+
+def start_graph(ros_graph, tmp_path: Path, model: Path, bag: Path, seed: int = 0,
+                layout: dict[str, tuple[str, ...]] | None = None, waits: dict[str, float] | None = None):
     """All processes of one swap flight with LinMPC-LinGP from a fitted model, grouped as ``layout``
     says (default: params/layout.yaml; ``{}``: one process per node); returns them by process
-    name (:func:`~lingp_mpc_ros.launcher.process_of` finds a role's)."""
+    name (:func:`~lingp_mpc_ros.launcher.process_of` finds a role's).
+
+    ``waits`` (e.g. :data:`PATIENT_WAITS`) replaces the params files' wall-time waits
+    (``lingp_wait_s``, ``neighbour_wait_s`` of both controllers, the bridge's ``lockstep_timeout_s``).
+    """
+    waits = dict(waits or {})
+    controller_waits = {k: waits[k] for k in ("lingp_wait_s", "neighbour_wait_s") if k in waits}
+    bridge_waits = {k: waits[k] for k in ("lockstep_timeout_s",) if k in waits}
     graph = swap_graph(str(bag), LOWER, UPPER, "realistic", seed, DZ_M, overrides={
         "recorder": {"exclude": ["/rosout", "/parameter_events"]},
-        "sim_bridge": {"sim_config": str(swap_start_sim_config(tmp_path)), "hover_start": True},
+        "sim_bridge": {"sim_config": str(swap_start_sim_config(tmp_path)), "hover_start": True, **bridge_waits},
         "gp_force_estimator": {"initial_model": str(model)},
         "linearizer": {"publish_without_model": False},
-        "lower_controller": {"controller": "linmpc_lingp", "lingp_wait_s": lingp_wait_s},
+        "lower_controller": {"controller": "linmpc_lingp", **controller_waits},
+        "upper_controller": controller_waits,
         "mission": {"phases": ["swap:linmpc_lingp"], "lead_s": LEAD_S, "transition_s": TRANSITION_S,
                     "refit_after_collect": False},
     })

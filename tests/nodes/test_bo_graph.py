@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from lingp_mpc_msgs.msg import ControllerStatus, EpisodeRequest, EpisodeResult, ForceSample, LinearizedGP
+from lingp_mpc_msgs.msg import ControllerStatus, EpisodeRequest, EpisodeResult, ForceSample, LinearizedGP, VehicleStatus
 from lingp_mpc_msgs.msg import GPModel as GPModelMsg
 from lingp_mpc_msgs.srv import RunEpisode
 from rclpy.qos import QoSProfile
@@ -26,7 +26,7 @@ from lingp_mpc_ros.nodes.common import LOCKSTEP_QOS
 from lingp_mpc_ros.params import load_yaml, params_dir
 from lingp_mpc_ros.planning import load_planner_params
 from tests.harness import RosGraph
-from tests.nodes.graph import LOWER, UPPER, swap_start_sim_config
+from tests.nodes.graph import LOWER, PATIENT_WAITS, UPPER, swap_start_sim_config
 
 N_EPISODES = 3          # bo.yaml: the first two are seeded random, the third is UCB
 BO_TIMEOUT_S = 150.0    # wall time for the whole BO (measured 36-50 s here, under load)
@@ -59,7 +59,7 @@ def bo_run(tmp_path_factory):
     try:
         probe = graph.probe
         node = probe.node
-        seen = {"request": [], "result": [], "sample": [], "model": [], "lingp": [], "status": []}
+        seen = {"request": [], "result": [], "sample": [], "model": [], "lingp": [], "status": [], "sim_status": []}
         node.create_subscription(EpisodeRequest, "/bo/request", seen["request"].append, RELIABLE_HISTORY_QOS)
         node.create_subscription(EpisodeResult, "/bo/result", seen["result"].append, RELIABLE_HISTORY_QOS)
         node.create_subscription(ForceSample, "/bo/force_samples", seen["sample"].append, RELIABLE_HISTORY_QOS)
@@ -67,16 +67,20 @@ def bo_run(tmp_path_factory):
         node.create_subscription(GPModelMsg, "/gp/model", seen["model"].append, QoSProfile(depth=100))
         node.create_subscription(LinearizedGP, f"/{LOWER}/lingp", seen["lingp"].append, LOCKSTEP_QOS)
         node.create_subscription(ControllerStatus, f"/{LOWER}/status", seen["status"].append, QoSProfile(depth=1000))
+        for drone in (LOWER, UPPER):
+            node.create_subscription(VehicleStatus, f"/{drone}/sim_status", seen["sim_status"].append, QoSProfile(depth=10))
 
         nodes_yaml = params_dir() / "nodes.yaml"
         summary = tmp_path / "bo_summary.json"
         procs = {
             "sim_bridge": graph.start("sim_bridge", *ros_args([params_dir() / "bridge.yaml"], {
                 "sim_config": str(swap_start_sim_config(tmp_path)), "hover_start": True, "seed": 0,
-                "downwash_preset": "realistic", "lockstep_drones": [LOWER, UPPER]})),
+                "downwash_preset": "realistic", "lockstep_drones": [LOWER, UPPER],
+                "lockstep_timeout_s": PATIENT_WAITS["lockstep_timeout_s"]})),
             "linearizer": graph.start("linearizer", *ros_args([nodes_yaml])),
             "mpc_lower": graph.start("mpc_controller", *ros_args([nodes_yaml], {
-                "drone": LOWER, "neighbour": UPPER, "controller": "linmpc"}, namespace=f"/{LOWER}")),
+                "drone": LOWER, "neighbour": UPPER, "controller": "linmpc",
+                "neighbour_wait_s": PATIENT_WAITS["neighbour_wait_s"]}, namespace=f"/{LOWER}")),
             "mpc_upper": graph.start("mpc_controller", *ros_args([nodes_yaml], {
                 "drone": UPPER, "neighbour": "", "controller": "pid"}, namespace=f"/{UPPER}")),
             "episode_runner": graph.start("episode_runner", *ros_args([nodes_yaml], {
@@ -177,3 +181,10 @@ def test_every_episode_keeps_every_tick_of_its_window(bo_run):
     period_s = load_planner_params().control_period_s
     ticks = round((TRANSITION_S + sum(PASS_THROUGH.values())) / period_s) + 1
     assert [r.n_force_samples for r in seen["result"]] == [ticks] * N_EPISODES
+
+
+def test_patient_lockstep_never_steps_without_an_answer(bo_run):
+    seen, _, _ = bo_run
+    last = {s.drone: s.lockstep_timeouts for s in seen["sim_status"]}
+    assert set(last) == {LOWER, UPPER}, sorted(last)
+    assert all(n == 0 for n in last.values()), last

@@ -27,6 +27,7 @@ from lingp_mpc_ros.params import params_dir
 
 PERIOD_S = 0.01
 IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
+REFIT_WAIT_S = 15.0  # refit_data_wait_s of the node under test (s of wall time)
 
 
 def stream(t_s: float) -> dict[str, dict[str, np.ndarray]]:
@@ -46,7 +47,9 @@ def test_refit_up_to_a_sim_time_waits_for_the_stream_and_fits_exactly_that(ros_g
             for d in ("cf1", "cf2") for kind, msg_type in (("odom", Odometry), ("pose", PoseStamped),
                                                           ("cmd_motors", MotorCommand))}
     client = node.create_client(RefitModel, "/gp/refit")
-    ros_graph.start("gp_force_estimator", *ros_args([params_dir() / "nodes.yaml"], {"refit_data_wait_s": 3.0}))
+    # The early refit below must never run out of patience on a busy machine (its data come within
+    # a second or two); the late one waits the whole of it, so it is not longer than needed.
+    ros_graph.start("gp_force_estimator", *ros_args([params_dir() / "nodes.yaml"], {"refit_data_wait_s": REFIT_WAIT_S}))
     probe.spin_until(lambda: client.service_is_ready() and all(p.get_subscription_count() for p in pubs.values()),
                      20.0, "the estimator's subscriptions and /gp/refit")
 
@@ -68,7 +71,7 @@ def test_refit_up_to_a_sim_time_waits_for_the_stream_and_fits_exactly_that(ros_g
     probe.spin_for(1.0)
     assert not early.done(), "answered before the stream reached until_s + margin"
     publish(151, 301)  # up to t = 3.0 s
-    probe.spin_until(early.done, 30.0, "the refit up to 2.0 s")
+    probe.spin_until(early.done, REFIT_WAIT_S + 60.0, "the refit up to 2.0 s")
     samples = core.samples()
     expected_up_to_2 = int(np.sum(samples.t_s <= 2.0))
     assert 150 < expected_up_to_2 < len(samples)
@@ -78,7 +81,7 @@ def test_refit_up_to_a_sim_time_waits_for_the_stream_and_fits_exactly_that(ros_g
 
     # Beyond what will ever arrive: the wait gives up after refit_data_wait_s, fits what was read, says so.
     late = client.call_async(RefitModel.Request(until_s=50.0))
-    probe.spin_until(late.done, 30.0, "the refit up to 50 s")
+    probe.spin_until(late.done, REFIT_WAIT_S + 60.0, "the refit up to 50 s")
     answer = late.result()
     assert answer.success and answer.n_samples == len(samples), answer
     assert "read only up to" in answer.message and "/cf1/odom" in answer.message, answer.message

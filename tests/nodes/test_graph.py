@@ -21,7 +21,8 @@ from lingp_mpc_ros.gp.model import GPModel
 from lingp_mpc_ros.interfaces import FAILSAFE_HOLD, FAILSAFE_NOMINAL_MPC, odometry_from_msg, status_from_msg
 from lingp_mpc_ros.timing import load_timing
 from tests.harness import RosGraph
-from tests.nodes.graph import FLY, LOWER, UPPER, mission_plan, start_graph, stop_recording
+from lingp_mpc_ros.launcher import process_layout, process_of
+from tests.nodes.graph import FLY, LOWER, PATIENT_WAITS, UPPER, mission_plan, start_graph, stop_recording
 
 TIMING = load_timing()
 
@@ -43,12 +44,15 @@ def fly_graph(tmp_path: Path, model: Path, name: str) -> Path:
     graph = RosGraph(log_dir=tmp_path)
     bag = tmp_path / f"{name}.mcap"
     try:
-        procs = start_graph(graph, tmp_path, model, bag)
+        procs = start_graph(graph, tmp_path, model, bag, waits=PATIENT_WAITS)
         code = procs["mission"].popen.wait(timeout=MISSION_TIMEOUT_S)
         assert code == 0, procs["mission"].output()
         for proc in procs.values():
             assert proc.running or proc is procs["mission"], f"{proc.exe} died:\n{proc.output()}"
         assert stop_recording(procs) == 0
+        # With patient waits no controller may have given up on an input (it says so when it does).
+        controller = procs[process_of("lower_controller", process_layout())]
+        assert "going on with the last one" not in controller.output(), controller.output()[-2000:]
     finally:
         graph.close()
     return bag
@@ -129,6 +133,15 @@ def test_the_bag_holds_every_tick_of_the_flight(graph_bags):
                       f"/{LOWER}/status", f"/{LOWER}/sim_status"):
             missing = sorted(set(range(n_ticks)) - ticks.get(topic, set()))
             assert not missing, f"{bag.name} {topic}: {len(missing)} ticks missing, first {missing[:5]}"
+
+
+def test_patient_lockstep_never_steps_without_an_answer(graph_bags):
+    # The determinism below rests on this: every control period waited for every drone's answer.
+    for bag in graph_bags:
+        for drone in (LOWER, UPPER):
+            status = [msg for _, msg in decode_messages(read_messages(bag, topics=[f"/{drone}/sim_status"]))]
+            assert status, f"{bag.name}: no /{drone}/sim_status"
+            assert status[-1].lockstep_timeouts == 0, (bag.name, drone, status[-1].lockstep_timeouts)
 
 
 def test_two_lockstep_runs_with_one_seed_give_identical_bags(graph_bags):

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from lingp_mpc_msgs.msg import MotorCommand, PositionSetpoint, VehicleStatus
 from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile
@@ -117,3 +118,20 @@ def test_realtime_mode_paces_sim_time_by_the_wall_clock(ros_graph):
     # faster than 2x the wall clock (one period of slack for where the window starts).
     np.testing.assert_allclose(np.diff(t), DT_S, atol=1e-9)
     assert t[-1] - t[0] <= 2.0 * wall_s + DT_S
+
+
+def test_realtime_mode_steps_on_a_timer_of_one_period_over_the_factor(ros_graph):
+    # The lower side of the pacing, without a wall-clock bound a busy machine could miss: the
+    # bridge steps on a timer whose period is the control period divided by real_time_factor.
+    import rclpy
+
+    from sim_bridge.bridge_node import SimBridge
+
+    rclpy.init(domain_id=ros_graph.domain_id)  # the test's own domain, in this process
+    try:
+        node = SimBridge(cli_args=["--ros-args", "-p", "mode:=realtime", "-p", "real_time_factor:=2.0"])
+        periods_s = sorted(timer.timer_period_ns * 1e-9 for timer in node.timers)
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+    assert periods_s[0] == pytest.approx(DT_S / 2.0, rel=1e-9), periods_s
