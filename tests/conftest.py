@@ -19,10 +19,14 @@ REAL_DATA = Path(os.environ.get("LINGP_REAL_DATA", REPO_ROOT.parent / "shared" /
 
 def pytest_collection_modifyitems(items) -> None:
     # `node` marks every test that starts ROS 2 processes, so `pytest -m "not node"` is the fast
-    # loop: all that use the ros_graph fixture, and the modules that start them directly
-    # (their own `pytestmark = pytest.mark.node`).
+    # loop: all that use the ros_graph fixture, every test of a module that starts a graph
+    # itself (it imports the harness's RosGraph, e.g. for a module-scoped flight), and the
+    # modules that start processes otherwise (their own `pytestmark = pytest.mark.node`).
+    from tests.harness import RosGraph
+
     for item in items:
-        if "ros_graph" in getattr(item, "fixturenames", ()):
+        module = getattr(item, "module", None)
+        if "ros_graph" in getattr(item, "fixturenames", ()) or getattr(module, "RosGraph", None) is RosGraph:
             item.add_marker(pytest.mark.node)
 
 
