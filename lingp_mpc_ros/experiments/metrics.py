@@ -75,6 +75,10 @@ class FlightMetrics:
         Largest squared rotor speed commanded by a controller ((rad/s)^2); NaN for ``pid``.
     duration_s, wall_time_s, real_time_factor
         Sim time flown (s), wall time of the loop (s), and their ratio (> 1: faster than real time).
+    rms_z_error_by_drone_m
+        Drone name -> RMS z error over the metric window, m (``rms_z_error_m`` is the lower drone's entry).
+    worst_rms_z_error_m
+        The largest entry of ``rms_z_error_by_drone_m``: the worst-tracked drone of the swarm, m.
     """
 
     rms_z_error_m: float
@@ -92,9 +96,16 @@ class FlightMetrics:
     duration_s: float
     wall_time_s: float
     real_time_factor: float
+    rms_z_error_by_drone_m: dict = dataclasses.field(default_factory=dict)
+    worst_rms_z_error_m: float = float("nan")
 
     def to_dict(self) -> dict:
-        return {k: (float(v) if isinstance(v, float) else int(v)) for k, v in dataclasses.asdict(self).items()}
+        def plain(v):
+            if isinstance(v, dict):
+                return {k: float(x) for k, x in v.items()}
+            return float(v) if isinstance(v, float) else int(v)
+
+        return {k: plain(v) for k, v in dataclasses.asdict(self).items()}
 
 
 def compute_metrics(log: FlightLog, lower: str, window_s: tuple[float, float], wall_time_s: float) -> FlightMetrics:
@@ -103,6 +114,7 @@ def compute_metrics(log: FlightLog, lower: str, window_s: tuple[float, float], w
     sel = (log.t_s >= window_s[0] - 1e-9) & (log.t_s <= window_s[1] + 1e-9)
     err = log.position_m[sel] - log.reference_m[sel]
     ez = err[:, i_low, 2]
+    rms_by_drone = {name: float(np.sqrt(np.mean(err[:, i, 2] ** 2))) for i, name in enumerate(log.names)}
     n = len(log.names)
     seps = [np.linalg.norm(log.position_m[:, i] - log.position_m[:, j], axis=1)
             for i in range(n) for j in range(i + 1, n)]
@@ -125,4 +137,6 @@ def compute_metrics(log: FlightLog, lower: str, window_s: tuple[float, float], w
         duration_s=duration,
         wall_time_s=float(wall_time_s),
         real_time_factor=duration / wall_time_s if wall_time_s > 0 else float("inf"),
+        rms_z_error_by_drone_m=rms_by_drone,
+        worst_rms_z_error_m=max(rms_by_drone.values()),
     )

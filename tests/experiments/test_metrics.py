@@ -50,13 +50,19 @@ def test_metrics_of_a_hand_built_log():
     assert m.max_command_sq == 5.0e6  # the PID drone's NaN commands are ignored
     assert m.duration_s == pytest.approx(0.4, rel=1e-12)
     assert m.real_time_factor == pytest.approx(2.0, rel=1e-12)
-    assert set(m.to_dict()) >= {"rms_z_error_m", "min_separation_m", "real_time_factor"}
+    # Per drone: cf1 as above, cf2's z error is 0 (its error is lateral): cf1 is the worst.
+    assert m.rms_z_error_by_drone_m == pytest.approx({"cf1": m.rms_z_error_m, "cf2": 0.0}, rel=1e-12)
+    assert m.worst_rms_z_error_m == m.rms_z_error_m
+    d = m.to_dict()
+    assert set(d) >= {"rms_z_error_m", "min_separation_m", "real_time_factor", "worst_rms_z_error_m"}
+    assert d["rms_z_error_by_drone_m"] == m.rms_z_error_by_drone_m
 
 
 def test_metrics_of_the_upper_drone_and_a_pid_only_log():
     log = _log()
     upper = compute_metrics(log, "cf2", (0.1, 0.3), wall_time_s=0.0)
     assert upper.rms_z_error_m == 0.0 and upper.max_abs_z_error_m == 0.0  # cf2's z error is 0
+    assert upper.worst_rms_z_error_m > 0.0  # ... but the worst drone is still cf1, whoever the tracked one is
     assert upper.real_time_factor == math.inf
     pid_only = FlightLog(**{**log.__dict__, "command_sq": np.full_like(log.command_sq, np.nan)})
     assert math.isnan(compute_metrics(pid_only, "cf1", (0.1, 0.3), 1.0).max_command_sq)
