@@ -16,10 +16,21 @@ w_k = G (D d_k + c) only appears in this linear pass, so a new LinGP (D, c) cost
 Both passes are linear in their inputs, so they are applied once to a batch of unit vectors
 at construction: the resulting matrices are exactly these passes, and an iteration becomes
 one small matrix-vector product plus vectorized projections and dual updates.
+
+K neighbours: there is still ONE position slack h_k per step, constrained to the intersection
+of the K collision half-spaces {h : n_jk^T h >= b_jk for all j}, and the slack update is the
+exact Euclidean projection onto that polyhedron (:func:`project_on_halfspaces`). The augmented
+term rho_p / 2 |p_k - h_k + y_k|^2 therefore has one copy per step whatever K is, so the primal
+block's weights (Q + diag(rho_x), R + rho_u I), its Riccati solution and the precomputed maps
+above do not depend on K and stay exact. (One slack per neighbour instead would add K copies
+of that term, i.e. a K rho_p position weight: a new factorization for every K, or penalties
+rho_p / K per copy, which dilute the constraint and slow convergence as K grows.) ADMM needs
+only that the slack step is the projection onto a closed convex set, which the intersection is.
 """
 
 from __future__ import annotations
 
+import itertools
 import time
 
 import numpy as np
@@ -75,6 +86,71 @@ def forward_pass(
         u[k] = -lqr.k @ x[k] - d[k]
         x[k + 1] = a @ x[k] + b @ u[k] + w[k]
     return x, u
+
+
+def project_on_halfspaces(points: np.ndarray, normals: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+    """Euclidean projection of each point onto the intersection of its half-spaces.
+
+    Parameters
+    ----------
+    points
+        (M, 3) points t_k.
+    normals, offsets
+        (M, K, 3) unit normals n_jk and (M, K) offsets b_jk of {h : n_jk^T h >= b_jk}; an
+        offset of -inf disables a half-space.
+
+    Returns
+    -------
+    numpy.ndarray
+        (M, 3) argmin |h - t_k| over the intersection (assumed non-empty; with an empty one the
+        point of the best-matching active set is returned, which the ADMM reports as unconverged).
+
+    Notes
+    -----
+    A point violating at most one half-space, and satisfying the others after the move along that
+    normal, is projected in closed form (the only case for K <= 1 and the usual one for any K).
+    Otherwise the KKT conditions h = t + sum_{j in A} l_j n_j, l >= 0, n_j^T h = b_j on the active
+    set A, feasibility elsewhere, are checked over the linearly independent subsets A of at most
+    3 half-spaces (in R^3 an optimal multiplier vector supported on such a subset exists); the
+    projection is unique, so the first subset that passes is it.
+    """
+    if normals.shape[1] == 0:
+        return points.copy()
+    violation = np.maximum(offsets - np.einsum("mki,mi->mk", normals, points), 0.0)
+    if normals.shape[1] == 1:
+        return points + violation * normals[:, 0]
+    out = points.copy()
+    worst = np.argmax(violation, axis=1)
+    rows = np.arange(points.shape[0])
+    out += violation[rows, worst][:, None] * normals[rows, worst]
+    feasible = np.all(np.einsum("mki,mi->mk", normals, out) >= offsets - 1e-12, axis=1)
+    for m in np.nonzero(~feasible)[0]:
+        out[m] = _project_active_set(points[m], normals[m], offsets[m])
+    return out
+
+
+def _project_active_set(t: np.ndarray, normals: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+    """Projection of one point (3,) by enumerating the active sets (see :func:`project_on_halfspaces`)."""
+    live = np.nonzero(np.isfinite(offsets))[0]
+    slack = normals[live] @ t - offsets[live]
+    best, best_violation = t, np.inf
+    for size in (1, 2, 3):
+        for subset in itertools.combinations(range(live.size), size):
+            idx = list(subset)
+            n_a = normals[live[idx]]
+            gram = n_a @ n_a.T
+            if np.linalg.cond(gram) > 1e10:
+                continue  # dependent normals: a smaller subset represents the same multipliers
+            lam = np.linalg.solve(gram, -slack[idx])
+            if np.any(lam < -1e-12):
+                continue
+            h = t + lam @ n_a
+            violation = float(np.max(offsets[live] - normals[live] @ h))
+            if violation <= 1e-10 * (1.0 + float(np.max(np.abs(offsets[live])))):
+                return h
+            if violation < best_violation:
+                best, best_violation = h, violation
+    return best
 
 
 class AdmmBackend:
@@ -174,11 +250,9 @@ class AdmmBackend:
             target = relaxed + dual
             new_slack = np.empty_like(slack)
             np.clip(target[:nbx], self._lo, self._hi, out=new_slack[:nbx])
-            pos = target[nbx:].reshape(n, 3)
             if any_halfspace:
-                # Projection on {h : n^T h >= b}: move along n by the violation (inactive rows: b = -inf).
-                violation = np.maximum(offsets - np.einsum("ki,ki->k", normals, pos), 0.0)
-                new_slack[nbx:] = (pos + violation[:, None] * normals).ravel()
+                # Projection on the intersection of the step's half-spaces (inactive: b = -inf).
+                new_slack[nbx:] = project_on_halfspaces(target[nbx:].reshape(n, 3), normals, offsets).ravel()
             else:
                 new_slack[nbx:] = target[nbx:]
             dual += relaxed - new_slack

@@ -65,7 +65,7 @@ class ControlResult:
 
 
 class LinMpcController:
-    """LinMPC(-LinGP) for one drone: nominal when ``lingp`` is None.
+    """LinMPC(-LinGP) for one drone and K >= 0 neighbours: nominal when ``lingp`` is None.
 
     Parameters
     ----------
@@ -142,10 +142,13 @@ class LinMpcController:
         reference
             (N+1, 6 | 9 | 12) reference over the horizon, see :func:`reference_states`.
         neighbour_positions
-            The neighbour's predicted positions (N+1, 3) (m, world), row 0 = now; None if alone.
+            The K neighbours' predicted positions (K, N+1, 3) (m, world), row 0 = now, or
+            (N+1, 3) for one neighbour; None if alone. One collision half-space per neighbour.
         lingp
-            (D (3, 3) N/m, c (3,) N): the LinGP force D d + c on this drone (world frame),
-            d = p_neighbour - p_self; None for nominal LinMPC.
+            (D (K, 3, 3) N/m, c (3,) N): the LinGP force sum_j D_j d_j + c on this drone (world
+            frame), d_j = p_neighbour_j - p_self, D_j aligned with ``neighbour_positions``
+            (D (3, 3) for K = 1); None for nominal LinMPC. See
+            :func:`~lingp_mpc_ros.control.problem.checked_lingp`.
         """
         t0 = time.perf_counter()
         data = self.build_step(x, reference, neighbour_positions, lingp)

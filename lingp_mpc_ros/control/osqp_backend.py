@@ -29,40 +29,52 @@ class OsqpBackend:
     """Condensed QP over U = [u_0..u_{N-1}] (normalized inputs) solved with OSQP.
 
     Rows of the constraint matrix: the input box (4N, identity), the tilt box (2N) and one
-    collision row per step (N), n_k^T p_k >= b_k, disabled with infinite bounds while inactive.
+    collision row per step and neighbour slot (N K_cap, step-major), n_jk^T p_k >= b_jk, disabled
+    with infinite bounds while inactive. The slot capacity K_cap starts at one (today's pair)
+    and grows, with a new OSQP setup, the first time a step brings more neighbours: the solver
+    then never carries rows for neighbours it has not seen, so a pair costs what it always did.
     """
 
     def __init__(self, problem: MpcProblem) -> None:
         self.problem = problem
         n = problem.horizon
         su = problem.su
-        hessian = su.T @ problem.qbar @ su + np.diag(problem.rbar_diag)
+        self._hessian = sparse.triu(sparse.csc_matrix(su.T @ problem.qbar @ su + np.diag(problem.rbar_diag)), format="csc")
         self._grad_map = su.T @ problem.qbar  # q = grad_map (X_free - X_ref) - R U_ref
         rows_tilt = np.concatenate([(k * NX + TILT_IDX) for k in range(n)])
         self._su_tilt = su[rows_tilt]
         self._su_pos = su[np.concatenate([(k * NX + POS_IDX) for k in range(n)])].reshape(n, 3, NU * n)
-        pos_pattern = np.any(np.abs(self._su_pos) > 0.0, axis=1)
-        generic = np.einsum("kic,i->kc", self._su_pos, np.ones(3) / np.sqrt(3.0))
+        self._n_box = NU * n + 2 * n
+        self.collision_matrix_updates = 0
+        self._setup(1)
+
+    def _setup(self, slots: int) -> None:
+        """(Re)build the OSQP problem with ``slots`` collision rows per step (forgets the warm start)."""
+        p, n = self.problem, self.problem.horizon
+        self.slots = int(slots)
+        pos_pattern = np.repeat(np.any(np.abs(self._su_pos) > 0.0, axis=1), self.slots, axis=0)
+        generic = np.repeat(np.einsum("kic,i->kc", self._su_pos, np.ones(3) / np.sqrt(3.0)), self.slots, axis=0)
         dense = np.vstack([np.eye(NU * n), self._su_tilt, generic])
         pattern = np.vstack([np.eye(NU * n, dtype=bool), np.abs(self._su_tilt) > 0.0, pos_pattern])
         rows, cols = np.nonzero(pattern.T)  # column-major order = CSC order
         a_csc = sparse.csc_matrix((dense[cols, rows], (cols, rows)), shape=dense.shape)
         a_csc.sort_indices()
-        self._n_box = NU * n + 2 * n
-        # Positions of the collision rows' entries in the CSC data array.
+        # Positions of the collision rows' entries in the CSC data array, with their step and slot.
         row_of_entry = a_csc.indices
         col_of_entry = np.repeat(np.arange(a_csc.shape[1]), np.diff(a_csc.indptr))
         self._coll_idx = np.nonzero(row_of_entry >= self._n_box)[0]
-        self._coll_step = row_of_entry[self._coll_idx] - self._n_box
+        coll_row = row_of_entry[self._coll_idx] - self._n_box
+        self._coll_step, self._coll_slot = coll_row // self.slots, coll_row % self.slots
         self._coll_col = col_of_entry[self._coll_idx]
         self._a_data = a_csc.data.copy()
-        self._normals = np.full((n, 3), np.nan)
-        self._l = np.concatenate([np.full(NU * n, problem.u_lo), np.full(2 * n, -problem.tilt_max_rad), np.full(n, -np.inf)])
-        self._u = np.concatenate([np.full(NU * n, problem.u_hi), np.full(2 * n, problem.tilt_max_rad), np.full(n, np.inf)])
-        s = problem.params.osqp
+        self._normals = np.full((n, self.slots, 3), np.nan)
+        n_coll = n * self.slots
+        self._l = np.concatenate([np.full(NU * n, p.u_lo), np.full(2 * n, -p.tilt_max_rad), np.full(n_coll, -np.inf)])
+        self._u = np.concatenate([np.full(NU * n, p.u_hi), np.full(2 * n, p.tilt_max_rad), np.full(n_coll, np.inf)])
+        s = p.params.osqp
         self._solver = osqp.OSQP()
         self._solver.setup(
-            sparse.triu(sparse.csc_matrix(hessian), format="csc"),
+            self._hessian,
             np.zeros(NU * n),
             a_csc,
             self._l.copy(),
@@ -80,10 +92,8 @@ class OsqpBackend:
             polishing=s.polishing,
         )
         self._shift_sizes_x = [(n, NU)]
-        self._shift_sizes_y = [(n, NU), (n, 2), (n, 1)]
-        self._last_x: np.ndarray | None = None
-        self._last_y: np.ndarray | None = None
-        self.collision_matrix_updates = 0
+        self._shift_sizes_y = [(n, NU), (n, 2), (n, self.slots)]
+        self.reset()
 
     def reset(self) -> None:
         """Forget the warm start."""
@@ -101,13 +111,24 @@ class OsqpBackend:
         nb = NU * n
         lo[nb : nb + 2 * n] -= tilt_free
         hi[nb : nb + 2 * n] -= tilt_free
-        active = step.collision_active
+        k_nb = step.offsets_m.shape[1]
+        if k_nb > self.slots:
+            self._setup(k_nb)
+        active = np.zeros((n, self.slots), dtype=bool)
+        active[:, :k_nb] = step.collision_active
         if np.any(active):
-            lo[self._n_box :][active] = step.offsets_m[active] - np.sum(step.normals[active] * x_free[active][:, POS_IDX], axis=1)
-            moved = active & np.any(step.normals != self._normals, axis=1)
+            normals = np.zeros((n, self.slots, 3))
+            normals[:, :k_nb] = step.normals
+            offsets = np.full((n, self.slots), -np.inf)
+            offsets[:, :k_nb] = step.offsets_m
+            pos_free = np.broadcast_to(x_free[:, None, POS_IDX], normals.shape)
+            lo_coll = lo[self._n_box :].reshape(n, self.slots)
+            lo_coll[active] = offsets[active] - np.sum(normals[active] * pos_free[active], axis=1)
+            moved = active & np.any(normals != self._normals, axis=2)
             if np.any(moved):
-                self._normals[moved] = step.normals[moved]
-                values = np.einsum("ec,ec->e", self._normals[self._coll_step], self._su_pos[self._coll_step, :, self._coll_col])
+                self._normals[moved] = normals[moved]
+                values = np.einsum("ec,ec->e", self._normals[self._coll_step, self._coll_slot],
+                                   self._su_pos[self._coll_step, :, self._coll_col])
                 self._a_data[self._coll_idx] = np.nan_to_num(values)
                 self._solver.update(Ax=self._a_data)
                 self.collision_matrix_updates += 1

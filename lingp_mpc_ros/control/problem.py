@@ -8,8 +8,11 @@ on comparable scales for the QP solvers.
 The problem over the horizon N is::
 
     min  1/2 sum_{k=1}^{N-1} |x_k - r_k|_Q^2 + 1/2 |x_N - r_N|_{Q_N}^2 + 1/2 sum_{k=0}^{N-1} |u_k - s_k|_R^2
-    s.t. x_{k+1} = A x_k + B u_k + w_k,     w_k = G (D d_k + c)
-         u_lo <= u_k <= u_hi,  |roll_k|, |pitch_k| <= tilt_max,  n_k^T p_k >= b_k (active k)
+    s.t. x_{k+1} = A x_k + B u_k + w_k,     w_k = G (sum_j D_j d_jk + c)
+         u_lo <= u_k <= u_hi,  |roll_k|, |pitch_k| <= tilt_max,  n_jk^T p_k >= b_jk (active j, k)
+
+over K >= 0 neighbours j (one LinGP matrix D_j and one collision half-space per neighbour and
+step; the constants of all LinGP terms summed into c).
 
 (the 1/2 scaling gives the paper's P = 2(B^T Q B + R) up to a factor 2 that leaves the
 minimizer unchanged). The terminal weight is Q_N = P_inf - diag(rho_x), with P_inf the Riccati
@@ -36,17 +39,49 @@ POS_IDX = np.array([0, 1, 2])
 
 
 def checked_step_inputs(x, neighbour_positions, horizon: int) -> tuple[np.ndarray, np.ndarray | None]:
-    """The state (NX,) and the neighbour's predicted positions (N+1, 3) m as float arrays, or a
-    :class:`DataError` naming the input, its shape and what is expected (shared by every MPC)."""
+    """The state (NX,) and the neighbours' predicted positions (K, N+1, 3) m as float arrays, or a
+    :class:`DataError` naming the input, its shape and what is expected (shared by every MPC).
+
+    ``neighbour_positions`` is (K, N+1, 3) for K >= 0 neighbours, or (N+1, 3) for one; None = no
+    neighbour (returned as None).
+    """
     x0 = np.asarray(x, dtype=float)
     if x0.shape != (NX,) or not np.all(np.isfinite(x0)):
         raise DataError(f"x: expected a finite array of shape ({NX},), got shape {x0.shape}")
     if neighbour_positions is None:
         return x0, None
     nb = np.asarray(neighbour_positions, dtype=float)
-    if nb.shape != (horizon + 1, 3) or not np.all(np.isfinite(nb)):
-        raise DataError(f"neighbour_positions: expected a finite array of shape ({horizon + 1}, 3), got {nb.shape}")
+    if nb.ndim == 2:
+        nb = nb[None]
+    if nb.ndim != 3 or nb.shape[1:] != (horizon + 1, 3) or not np.all(np.isfinite(nb)):
+        raise DataError(f"neighbour_positions: expected a finite array of shape (K, {horizon + 1}, 3) "
+                        f"(or ({horizon + 1}, 3) for one neighbour), got {np.shape(neighbour_positions)}")
     return x0, nb
+
+
+def checked_lingp(lingp, n_neighbours: int) -> tuple[np.ndarray, np.ndarray] | None:
+    """The LinGP affine force as (D (K, 3, 3) N/m, c (3,) N), K = ``n_neighbours``, or None.
+
+    ``lingp`` is (D, c): D (K, 3, 3) aligned with the K neighbours of ``neighbour_positions``
+    (D (3, 3) is accepted for K = 1), c (3,) the sum of every term's constant (and of the forces
+    of neighbours without a predicted path). Without neighbours D must be empty or zero.
+    """
+    if lingp is None:
+        return None
+    d_mat = np.asarray(lingp[0], dtype=float)
+    c_vec = np.asarray(lingp[1], dtype=float)
+    if c_vec.shape != (3,) or not np.all(np.isfinite(c_vec)):
+        raise DataError(f"lingp c: expected a finite array of shape (3,) (N), got {c_vec.shape}")
+    if d_mat.shape == (3, 3) and n_neighbours <= 1:
+        d_mat = d_mat[None]
+    if n_neighbours == 0:
+        if np.any(d_mat != 0.0):
+            raise DataError("lingp D is nonzero but neighbour_positions is None: d_k cannot be predicted")
+        return np.zeros((0, 3, 3)), c_vec
+    if d_mat.shape != (n_neighbours, 3, 3) or not np.all(np.isfinite(d_mat)):
+        raise DataError(f"lingp D: expected a finite array of shape ({n_neighbours}, 3, 3) (N/m), one matrix per "
+                        f"neighbour of neighbour_positions, got {np.asarray(lingp[0]).shape}")
+    return d_mat, c_vec
 
 
 @dataclasses.dataclass(frozen=True)
@@ -64,9 +99,9 @@ class StepData:
     w
         Affine disturbance per step w_0..w_{N-1} (state increment), (N, 12).
     normals
-        Unit half-space normals n_1..n_N (N, 3) (zero where inactive).
+        Unit half-space normals n_jk, steps k = 1..N, neighbours j, (N, K, 3) (zero where inactive).
     offsets_m
-        Half-space offsets b_1..b_N (N,) with n_k^T p_k >= b_k (-inf where inactive).
+        Half-space offsets b_jk (N, K) with n_jk^T p_k >= b_jk (-inf where inactive).
     """
 
     x0: np.ndarray
@@ -78,7 +113,7 @@ class StepData:
 
     @property
     def collision_active(self) -> np.ndarray:
-        """Boolean (N,) mask of the steps with an active half-space."""
+        """Boolean (N, K) mask of the active half-spaces."""
         return np.isfinite(self.offsets_m)
 
 
@@ -165,39 +200,38 @@ class MpcProblem:
         x_ref: np.ndarray,
         neighbour_positions_m: np.ndarray | None,
     ) -> np.ndarray:
-        """Affine terms w_k = G (D d_k + c), k = 0..N-1, (N, 12).
+        """Affine terms w_k = G (sum_j D_j d_jk + c), k = 0..N-1, (N, 12).
 
-        The relative position d_k = p_nb - p_self is predicted exogenously from its current
-        value and the planned motions: d_k = d_0 + (nb_k - nb_0) - (r_k - r_0) (positions of
-        the neighbour's prediction and of this drone's reference), so the drone model stays
-        fixed. Without a neighbour only a constant ``c`` may act (``D`` must then be zero).
+        Each relative position d_jk = p_j - p_self is predicted exogenously from its current
+        value and the planned motions: d_jk = d_j0 + (nb_jk - nb_j0) - (r_k - r_0) (positions of
+        neighbour j's prediction and of this drone's reference), so the drone model stays
+        fixed. Without neighbours only the constant ``c`` may act (``D`` must then be zero).
+
+        Parameters
+        ----------
+        lingp
+            (D (K, 3, 3) N/m, c (3,) N), see :func:`checked_lingp`; None: no force.
+        neighbour_positions_m
+            (K, N+1, 3) predicted neighbour positions (m, world), or None.
         """
         n = self.horizon
-        if lingp is None:
+        nb = neighbour_positions_m
+        checked = checked_lingp(lingp, 0 if nb is None else nb.shape[0])
+        if checked is None:
             return np.zeros((n, NX))
-        d_mat = np.asarray(lingp[0], dtype=float)
-        c_vec = np.asarray(lingp[1], dtype=float)
-        if d_mat.shape != (3, 3):
-            raise DataError(f"lingp D: expected shape (3, 3) (N/m), got {d_mat.shape}")
-        if c_vec.shape != (3,):
-            raise DataError(f"lingp c: expected shape (3,) (N), got {c_vec.shape}")
-        if neighbour_positions_m is None:
-            if np.any(d_mat != 0.0):
-                raise DataError("lingp D is nonzero but neighbour_positions is None: d_k cannot be predicted")
-            force = np.broadcast_to(c_vec, (n, 3))
-        else:
-            nb = neighbour_positions_m
-            d0 = nb[0] - x0[0:3]
-            d = d0 + (nb[:n] - nb[0]) - (x_ref[:n, 0:3] - x_ref[0, 0:3])
-            force = d @ d_mat.T + c_vec
+        d_mat, c_vec = checked
+        force = np.broadcast_to(c_vec, (n, 3))
+        if nb is not None and nb.shape[0] > 0:
+            d = (nb[:, 0:1] - x0[0:3]) + (nb[:, :n] - nb[:, 0:1]) - (x_ref[:n, 0:3] - x_ref[0, 0:3])
+            force = force + np.einsum("jkc,jrc->kr", d, d_mat)
         return force @ self.g.T
 
     def halfspaces(
         self, predicted_positions_m: np.ndarray, neighbour_positions_m: np.ndarray | None
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Collision half-spaces for steps 1..N from the predicted geometry.
+        """Collision half-spaces for steps 1..N and every neighbour from the predicted geometry.
 
-        n_k = (p_pred_k - p_nb_k) / |p_pred_k - p_nb_k| and b_k = r_min + n_k^T p_nb_k, active
+        n_jk = (p_pred_k - nb_jk) / |p_pred_k - nb_jk| and b_jk = r_min + n_jk^T nb_jk, active
         where the predicted distance is below the activation distance.
 
         Parameters
@@ -205,23 +239,28 @@ class MpcProblem:
         predicted_positions_m
             This drone's predicted positions p_1..p_N (N, 3) (previous solution shifted or reference).
         neighbour_positions_m
-            Neighbour positions 0..N (N+1, 3), or None.
+            Neighbour positions 0..N (K, N+1, 3), or None (K = 0).
+
+        Returns
+        -------
+        (normals (N, K, 3), offsets_m (N, K)); inactive: zero normal, offset -inf.
         """
         n = self.horizon
-        normals = np.zeros((n, 3))
-        offsets = np.full(n, -np.inf)
-        if neighbour_positions_m is None:
+        k_nb = 0 if neighbour_positions_m is None else neighbour_positions_m.shape[0]
+        normals = np.zeros((n, k_nb, 3))
+        offsets = np.full((n, k_nb), -np.inf)
+        if k_nb == 0:
             return normals, offsets
-        nb = neighbour_positions_m[1 : n + 1]
-        rel = predicted_positions_m - nb
-        dist = np.linalg.norm(rel, axis=1)
+        nb = np.swapaxes(neighbour_positions_m[:, 1 : n + 1], 0, 1)  # (N, K, 3)
+        rel = predicted_positions_m[:, None, :] - nb
+        dist = np.linalg.norm(rel, axis=2)
         cons = self.params.constraints
         active = dist < cons.collision_activation_m
         # Coincident predictions give no direction; separate vertically (the swap's geometry).
         degenerate = dist < 1e-9
         rel[degenerate] = np.array([0.0, 0.0, 1.0])
         dist[degenerate] = 1.0
-        unit = rel / dist[:, None]
+        unit = rel / dist[..., None]
         normals[active] = unit[active]
         offsets[active] = cons.min_separation_m + np.sum(unit[active] * nb[active], axis=1)
         return normals, offsets

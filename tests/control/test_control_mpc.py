@@ -121,7 +121,7 @@ def test_osqp_and_admm_agree_with_active_constraints(case):
             continue
         at_u_bound = np.isclose(ro.u_n, prob.u_hi, atol=1e-5) | np.isclose(ro.u_n, prob.u_lo, atol=1e-5)
         at_tilt = np.abs(ro.x_pred[1:, 3:5]) > params.constraints.tilt_max_rad - 1e-5
-        at_coll = np.isclose(np.sum(step.normals * ro.x_pred[1:, 0:3], axis=1), step.offsets_m, atol=1e-5)
+        at_coll = np.isclose(np.sum(step.normals * ro.x_pred[1:, None, 0:3], axis=2), step.offsets_m, atol=1e-5)
         active = at_coll.any() if case is _collision_case else (at_u_bound.any() or at_tilt.any())
         if not active:
             continue  # keep only problems whose reference solution has the constraint family active
