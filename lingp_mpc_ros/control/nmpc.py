@@ -16,9 +16,12 @@ search: the SQP is only locally convergent, which the warm start makes adequate 
 
 Variants:
 
-- ``"lingp"`` (MPC-LinGP): f_k = D (nb_k - p_k) + c with the LinGP passed to :meth:`step`;
-- ``"fullgp"`` (MPC-FullGP): f_k = mu(nb_k - p_k) of the GP set by :meth:`set_force_model`
+- ``"lingp"`` (MPC-LinGP): f_k = sum_j D_j (nb_jk - p_k) + c with the LinGP passed to :meth:`step`;
+- ``"fullgp"`` (MPC-FullGP): f_k = sum_j mu(nb_jk - p_k) of the GP set by :meth:`set_force_model`
   (the ``lingp`` argument of :meth:`step` is ignored).
+
+Both sum over the K neighbours of ``neighbour_positions`` (K, N+1, 3), with one collision
+half-space per neighbour and step, as the linear MPC.
 """
 
 from __future__ import annotations
@@ -33,7 +36,7 @@ from lingp_mpc_ros.control.nmpc_dynamics import BatchDynamics
 from lingp_mpc_ros.control.nmpc_force import FullGpForce, HorizonForce, LinGpForce, NoForce
 from lingp_mpc_ros.control.nmpc_params import NmpcParams, load_nmpc_params
 from lingp_mpc_ros.control.nmpc_qp import MultipleShootingQp
-from lingp_mpc_ros.control.problem import MpcProblem, StepData, checked_step_inputs
+from lingp_mpc_ros.control.problem import MpcProblem, StepData, checked_lingp, checked_step_inputs
 from lingp_mpc_ros.control.reference import reference_states
 from lingp_mpc_ros.errors import ParameterError
 from lingp_mpc_ros.gp.model import GPModel
@@ -114,7 +117,7 @@ class NonlinearMpcController:
         """F_k, A_k, B_k of x_{k+1} = F(x_k, u_k) + G f(p_k) at the iterate, k = 0..N-1."""
         f0, a, b = self.dynamics.linearize(xs[:-1], us)
         n = self.horizon
-        f_n, jf = force.evaluate(xs[:-1, 0:3], None if nb is None else nb[:n])
+        f_n, jf = force.evaluate(xs[:-1, 0:3], None if nb is None else nb[:, :n])
         g = self.dynamics.force_matrix
         a[:, :, 0:3] += np.einsum("ij,kjl->kil", g, jf)
         return f0 + f_n @ g.T, a, b
@@ -137,7 +140,7 @@ class NonlinearMpcController:
         n = self.horizon
         x0, nb = checked_step_inputs(x, neighbour_positions, n)
         x_ref, u_ref = reference_states(reference, n, self.params.model.gravity_mps2)
-        force = self._force(lingp)
+        force = self._force(checked_lingp(lingp, 0 if nb is None else nb.shape[0]))
         sqp = self.nmpc_params.sqp
         xs, us = self._initial_guess(x0, x_ref, u_ref)
         qp_time, qp_ok, converged, status, dual = 0.0, True, False, "max_iterations", float("nan")

@@ -1,13 +1,13 @@
 """Interaction-force models along the nonlinear MPC's horizon, with their state Jacobians.
 
-Each model maps this drone's predicted positions p_k and the neighbour's predicted positions
-nb_k to the world force f_k (N) on this drone and df_k/dp_k (3, 3) (N/m), with
-d_k = nb_k - p_k (so df/dp = -df/dd).
+Each model maps this drone's predicted positions p_k and the K neighbours' predicted positions
+nb_jk to the world force f_k (N) on this drone and df_k/dp_k (3, 3) (N/m), summed over the
+neighbours, with d_jk = nb_jk - p_k (so df/dp = -sum_j df/dd_j).
 
-- :class:`LinGpForce` (MPC-LinGP): the LinGP f = D d_k + c, with d_k from the predicted own
-  state (not from the reference, unlike the linear MPC's exogenous prediction).
-- :class:`FullGpForce` (MPC-FullGP): the GP mean mu(d_k) at every stage, its gradient in
-  every SQP linearization.
+- :class:`LinGpForce` (MPC-LinGP): the LinGP f = sum_j D_j d_jk + c, with d_jk from the
+  predicted own state (not from the reference, unlike the linear MPC's exogenous prediction).
+- :class:`FullGpForce` (MPC-FullGP): the sum of the GP means sum_j mu(d_jk) at every stage,
+  their gradients in every SQP linearization.
 """
 
 from __future__ import annotations
@@ -21,7 +21,8 @@ from lingp_mpc_ros.gp.model import GPModel
 
 
 class HorizonForce(Protocol):
-    """``evaluate(p (K, 3), nb (K, 3) | None) -> (force (K, 3) N, dforce/dp (K, 3, 3) N/m)``."""
+    """``evaluate(p (S, 3), nb (J, S, 3) | None) -> (force (S, 3) N, dforce/dp (S, 3, 3) N/m)`` over S
+    stages and J neighbours."""
 
     def evaluate(self, p_m: np.ndarray, nb_m: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]: ...
 
@@ -35,40 +36,49 @@ class NoForce:
 
 
 class LinGpForce:
-    """f = D (nb - p) + c (N), D (3, 3) N/m, c (3,) N (the LinGP message's single-neighbour form)."""
+    """f = sum_j D_j (nb_j - p) + c (N), D (J, 3, 3) N/m aligned with the neighbours (or (3, 3) for
+    one), c (3,) N (the linear MPC's ``lingp`` argument)."""
 
     def __init__(self, d_n_per_m: np.ndarray, c_n: np.ndarray) -> None:
         self.d = np.asarray(d_n_per_m, dtype=float)
         self.c = np.asarray(c_n, dtype=float)
-        if self.d.shape != (3, 3):
-            raise DataError(f"lingp D: expected shape (3, 3) (N/m), got {self.d.shape}")
+        if self.d.shape == (3, 3):
+            self.d = self.d[None]
+        if self.d.ndim != 3 or self.d.shape[1:] != (3, 3):
+            raise DataError(f"lingp D: expected shape (K, 3, 3) or (3, 3) (N/m), got {np.shape(d_n_per_m)}")
         if self.c.shape != (3,):
             raise DataError(f"lingp c: expected shape (3,) (N), got {self.c.shape}")
 
     def evaluate(self, p_m: np.ndarray, nb_m: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-        k = p_m.shape[0]
-        if nb_m is None:
+        s = p_m.shape[0]
+        k_nb = 0 if nb_m is None else nb_m.shape[0]
+        if k_nb == 0:
             if np.any(self.d != 0.0):
                 raise DataError("lingp D is nonzero but neighbour_positions is None: d_k cannot be predicted")
-            return np.broadcast_to(self.c, (k, 3)).copy(), np.zeros((k, 3, 3))
-        force = (nb_m - p_m) @ self.d.T + self.c
-        return force, np.broadcast_to(-self.d, (k, 3, 3)).copy()
+            return np.broadcast_to(self.c, (s, 3)).copy(), np.zeros((s, 3, 3))
+        if self.d.shape[0] != k_nb:
+            raise DataError(f"lingp D: expected shape ({k_nb}, 3, 3), one matrix per neighbour of "
+                            f"neighbour_positions {nb_m.shape}, got {self.d.shape}")
+        force = np.einsum("jsc,jrc->sr", nb_m - p_m, self.d) + self.c
+        return force, np.broadcast_to(-self.d.sum(axis=0), (s, 3, 3)).copy()
 
 
 class FullGpForce:
-    """The GP mean along the horizon: f[comp] = mu(nb_k - p_k), other components 0."""
+    """The GP means along the horizon: f[comp] = sum_j mu(nb_jk - p_k), other components 0
+    (one GP for every neighbour)."""
 
     def __init__(self, model: GPModel) -> None:
         self.model = model
         self.component = int(model.output_component)
 
     def evaluate(self, p_m: np.ndarray, nb_m: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-        k = p_m.shape[0]
-        force, jac = np.zeros((k, 3)), np.zeros((k, 3, 3))
-        if nb_m is None:
+        s = p_m.shape[0]
+        force, jac = np.zeros((s, 3)), np.zeros((s, 3, 3))
+        if nb_m is None or nb_m.shape[0] == 0:
             return force, jac
-        d = nb_m - p_m
         m = self.model
-        force[:, self.component] = m.kernel(d, m.support_m) @ m.weights
-        jac[:, self.component, :] = -m.mean_gradient(d)
+        d = (nb_m - p_m).reshape(-1, 3)
+        k_nb = nb_m.shape[0]
+        force[:, self.component] = (m.kernel(d, m.support_m) @ m.weights).reshape(k_nb, s).sum(axis=0)
+        jac[:, self.component, :] = -m.mean_gradient(d).reshape(k_nb, s, 3).sum(axis=0)
         return force, jac

@@ -6,11 +6,14 @@ x_0 is the measured state. Rows, in order:
 - dynamics (12N, equalities): x_{k+1} - A_k x_k - B_k u_k = e_k (k = 0: x_1 - B_0 u_0 = e_0);
 - input box (4N): u_lo <= u_k <= u_hi;
 - tilt box (2N): |roll_k|, |pitch_k| <= tilt_max, k = 1..N;
-- collision half-spaces (N): n_k^T p_k >= b_k, k = 1..N (infinite bounds while inactive).
+- collision half-spaces (N S): n_jk^T p_k >= b_jk, k = 1..N, neighbour slots j < S, step-major
+  (infinite bounds while inactive).
 
 The cost (Hessian) is fixed, so OSQP is set up once; per SQP iteration only q, l, u and the
 values of A (A_k, B_k dense blocks and the half-space normals, on a fixed sparsity pattern)
-change. A new A costs one KKT refactorization inside OSQP.
+change. A new A costs one KKT refactorization inside OSQP. The slot count S (constructor
+``slots``) is the most neighbours a solve may bring; :meth:`solve` sets the problem up again
+with more slots when a step brings more.
 """
 
 from __future__ import annotations
@@ -55,6 +58,8 @@ class MultipleShootingQp:
         Roll/pitch bound (rad).
     settings
         OSQP settings.
+    slots
+        Collision rows per step (neighbours), grown on demand.
     """
 
     def __init__(
@@ -67,19 +72,30 @@ class MultipleShootingQp:
         u_hi: float,
         tilt_max_rad: float,
         settings: OsqpSettings,
+        slots: int = 1,
     ) -> None:
         n = self.horizon = int(horizon)
         self.n_x, self.n_z = NX * n, (NX + NU) * n
         self.q_diag, self.q_terminal, self.r_diag = np.asarray(q_diag), np.asarray(q_terminal), np.asarray(r_diag)
         blocks = [sparse.diags(self.q_diag)] * (n - 1) + [sparse.csc_matrix(self.q_terminal)] + [sparse.diags(self.r_diag)] * n
-        hessian = sparse.triu(sparse.block_diag(blocks, format="csc"), format="csc")
+        self._hessian = sparse.triu(sparse.block_diag(blocks, format="csc"), format="csc")
+        self._bounds = (float(u_lo), float(u_hi), float(tilt_max_rad))
+        self._settings = settings
+        self._setup(slots)
+
+    def _setup(self, slots: int) -> None:
+        n = self.horizon
+        self.slots = int(slots)
+        u_lo, u_hi, tilt = self._bounds
         self._build_pattern()
-        self._l0 = np.concatenate([np.zeros(self.n_x), np.full(NU * n, u_lo), np.full(2 * n, -tilt_max_rad), np.full(n, -np.inf)])
-        self._u0 = np.concatenate([np.zeros(self.n_x), np.full(NU * n, u_hi), np.full(2 * n, tilt_max_rad), np.full(n, np.inf)])
+        n_coll = n * self.slots
+        self._l0 = np.concatenate([np.zeros(self.n_x), np.full(NU * n, u_lo), np.full(2 * n, -tilt), np.full(n_coll, -np.inf)])
+        self._u0 = np.concatenate([np.zeros(self.n_x), np.full(NU * n, u_hi), np.full(2 * n, tilt), np.full(n_coll, np.inf)])
         self._solver = osqp.OSQP()
         self._solver.setup(
-            hessian, np.zeros(self.n_z), self._matrix(np.zeros((n, NX, NX)), np.zeros((n, NX, NU)), np.zeros((n, 3))),
-            self._l0.copy(), self._u0.copy(), verbose=False, warm_starting=True, **dataclasses.asdict(settings),
+            self._hessian, np.zeros(self.n_z),
+            self._matrix(np.zeros((n, NX, NX)), np.zeros((n, NX, NU)), np.zeros((n, self.slots, 3))),
+            self._l0.copy(), self._u0.copy(), verbose=False, warm_starting=True, **dataclasses.asdict(self._settings),
         )
 
     def _build_pattern(self) -> None:
@@ -101,10 +117,10 @@ class MultipleShootingQp:
         add("u_box", nx + np.arange(NU * n), nx + np.arange(NU * n))
         k, t = np.meshgrid(np.arange(n), np.arange(2), indexing="ij")
         add("tilt", nx + NU * n + 2 * k + t, k * NX + 3 + t)
-        k, c = np.meshgrid(np.arange(n), np.arange(3), indexing="ij")
-        add("coll", nx + NU * n + 2 * n + k, k * NX + c)
+        k, j, c = np.meshgrid(np.arange(n), np.arange(self.slots), np.arange(3), indexing="ij")
+        add("coll", nx + NU * n + 2 * n + k * self.slots + j, k * NX + c)
         rows_a, cols_a = np.concatenate(rows), np.concatenate(cols)
-        self._shape = (nx + NU * n + 3 * n, self.n_z)
+        self._shape = (nx + NU * n + 2 * n + self.slots * n, self.n_z)
         # Tag every entry with its position in our value list, so CSC order -> our order is known.
         tagged = sparse.csc_matrix((np.arange(1.0, rows_a.size + 1.0), (rows_a, cols_a)), shape=self._shape)
         tagged.sort_indices()
@@ -140,10 +156,17 @@ class MultipleShootingQp:
     ) -> QpSolution:
         """Solve for x_{k+1} = A_k x_k + B_k u_k + e_k (A, B, e over k = 0..N-1), x_0 = ``x0``.
 
-        ``x_ref`` (N+1, 12), ``u_ref`` (N, 4) references; ``normals`` (N, 3), ``offsets_m`` (N,)
-        half-spaces for steps 1..N (-inf offset: inactive).
+        ``x_ref`` (N+1, 12), ``u_ref`` (N, 4) references; ``normals`` (N, K, 3), ``offsets_m`` (N, K)
+        half-spaces for steps 1..N and K neighbours (-inf offset: inactive).
         """
         n = self.horizon
+        k_nb = offsets_m.shape[1]
+        if k_nb > self.slots:
+            self._setup(k_nb)
+        normals_s = np.zeros((n, self.slots, 3))
+        normals_s[:, :k_nb] = normals
+        offsets_s = np.full((n, self.slots), -np.inf)
+        offsets_s[:, :k_nb] = offsets_m
         rhs = e.copy()
         rhs[0] = rhs[0] + a[0] @ x0
         q_x = -(x_ref[1:] * self.q_diag)
@@ -152,10 +175,10 @@ class MultipleShootingQp:
         lo, hi = self._l0.copy(), self._u0.copy()
         lo[: self.n_x] = rhs.ravel()
         hi[: self.n_x] = rhs.ravel()
-        active = np.isfinite(offsets_m)
+        active = np.isfinite(offsets_s)
         coll = self.n_x + NU * n + 2 * n
-        lo[coll:][active] = offsets_m[active]
-        self._solver.update(q=q, l=lo, u=hi, Ax=self._fill(a, b, np.where(active[:, None], normals, 0.0)))
+        lo[coll:] = offsets_s.ravel()
+        self._solver.update(q=q, l=lo, u=hi, Ax=self._fill(a, b, np.where(active[..., None], normals_s, 0.0)))
         if z_warm is not None:
             self._solver.warm_start(x=z_warm)
         # Unsolved statuses come back in res.info and are handled below (fallbacks), not raised;
