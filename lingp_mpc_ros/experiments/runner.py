@@ -186,13 +186,14 @@ def _make_controller(drone: str, role: str, gp_model, fly: FlyParams, mpc_params
     return DroneController(drone, core, "linmpc" if role == "linmpc" else "linmpc_lingp", fly.controller)
 
 
-def _oracle_lingp(t_s: float, drone: str, neighbour: Optional[str], force_n: np.ndarray) -> StampedLinGP:
-    """The oracle's "LinGP": D = 0, c = the true force of the last period (N, world)."""
-    if neighbour is None:
+def _oracle_lingp(t_s: float, drone: str, neighbours: list[str], force_n: np.ndarray) -> StampedLinGP:
+    """The oracle's "LinGP": D = 0, c = the true force of the last period (N, world), summed over
+    every neighbour by the simulator (one term, attributed to the first neighbour)."""
+    if not neighbours:
         return StampedLinGP(float(t_s), drone, True, "", 1, ())
     zero = np.zeros(3)
     f = np.asarray(force_n, dtype=float)
-    return StampedLinGP(float(t_s), drone, True, "", 1, (LinGPTerm(neighbour, zero, np.zeros((3, 3)), f, f, zero),))
+    return StampedLinGP(float(t_s), drone, True, "", 1, (LinGPTerm(neighbours[0], zero, np.zeros((3, 3)), f, f, zero),))
 
 
 def _fly(sim, cfg, plan, roles, controller, preset, seed, gp_model, fly, mpc_params, nmpc_params, estimator, record,
@@ -218,7 +219,7 @@ def _fly(sim, cfg, plan, roles, controller, preset, seed, gp_model, fly, mpc_par
     for d in names:
         if roles[d] != "pid":
             mpcs[d] = _make_controller(d, roles[d], gp_model, fly, mpc_params, nmpc_params)
-    neighbour = {d: (names[1 - i] if n == 2 else None) for i, d in enumerate(names)}
+    neighbours = {d: [m for m in names if m != d] for d in names}
 
     steps = int(round(plan.duration_s / dt))
     t_log = np.zeros(steps + 1)
@@ -267,7 +268,7 @@ def _fly(sim, cfg, plan, roles, controller, preset, seed, gp_model, fly, mpc_par
                 mpcs[value.drone].set_lingp(lingp_from_msg(msg))
         for i, d in enumerate(names):
             if roles[d] == "oracle":
-                mpcs[d].set_lingp(_oracle_lingp(t, d, neighbour[d], last_force[i]))
+                mpcs[d].set_lingp(_oracle_lingp(t, d, neighbours[d], last_force[i]))
         commands = {}
         for i, d in enumerate(names):
             w0 = time.perf_counter()
@@ -278,8 +279,7 @@ def _fly(sim, cfg, plan, roles, controller, preset, seed, gp_model, fly, mpc_par
                 record(topics.drone_topic(d, "cmd_position"), "cmd_position",
                        position_setpoint_msg(t, row[0:3], row[3:6], row[6:9], row[9]), t)
                 continue
-            nb = neighbour[d]
-            out = mpcs[d].step(t, xs[d], tracks[d], nb, tracks[nb] if nb is not None else None)
+            out = mpcs[d].step(t, xs[d], tracks[d], {m: tracks[m] for m in neighbours[d]})
             commands[d] = MotorCommand(out.u_sq)
             step_time[k, i] = time.perf_counter() - w0
             cmd[k, i] = out.u_sq

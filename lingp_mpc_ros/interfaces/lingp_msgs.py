@@ -92,19 +92,29 @@ class StampedLinGP:
         return None
 
     def affine_for(self, neighbour: str) -> tuple[np.ndarray, np.ndarray]:
-        """(D (3, 3) N/m, c (3,) N) for the MPC's single-neighbour disturbance model.
+        """(D (3, 3) N/m, c (3,) N) for an MPC that predicts one neighbour (:meth:`affine_for_all` with K = 1)."""
+        dmat, c = self.affine_for_all([neighbour])
+        return dmat[0], c
 
-        Terms of other neighbours are constant over the horizon in that model: their force at
-        d0 is folded into c. A neighbour outside the region contributes D = 0.
+    def affine_for_all(self, neighbours: Sequence[str]) -> tuple[np.ndarray, np.ndarray]:
+        """(D (K, 3, 3) N/m, c (3,) N) for the MPC's disturbance model over K predicted neighbours.
+
+        Row j of D is the term of ``neighbours[j]`` (zero if it is outside the interaction region);
+        c sums those terms' constants and the force at d0 of every other term, which is constant
+        over the horizon because its neighbour has no predicted path.
         """
-        dmat = np.zeros((3, 3))
+        slot = {name: j for j, name in enumerate(neighbours)}
+        if len(slot) != len(neighbours):
+            raise DataError(f"affine_for_all: neighbours {list(neighbours)} has repeated names")
+        dmat = np.zeros((len(neighbours), 3, 3))
         c = np.zeros(3)
         for t in self.terms:
-            if t.neighbour == neighbour:
-                dmat = t.d_matrix_n_per_m
-                c = c + t.c_n
-            else:
+            j = slot.get(t.neighbour)
+            if j is None:
                 c = c + t.mean_n
+            else:
+                dmat[j] = t.d_matrix_n_per_m
+                c = c + t.c_n
         return dmat, c
 
 

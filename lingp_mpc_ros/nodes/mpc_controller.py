@@ -200,7 +200,8 @@ class MpcControllerNode(Node):
             self._fly_setpoint(t_s, x)
             return
         try:
-            out = self.core.step(t_s, x, self.reference, self.neighbour, self.neighbour_reference)
+            neighbours = {self.neighbour: self.neighbour_reference} if self.neighbour else None
+            out = self.core.step(t_s, x, self.reference, neighbours)
             u_sq, status = out.u_sq, out.status
         except LingpError as exc:  # malformed inputs reached the core: hold rather than crash
             u_sq = self.core.hover_command_sq

@@ -13,7 +13,7 @@ Used by the in-process runner and (thinly wrapped) by the ``mpc_controller`` nod
 from __future__ import annotations
 
 import dataclasses
-from typing import Optional
+from typing import Mapping, Optional, Sequence
 
 import numpy as np
 
@@ -77,10 +77,11 @@ class DroneController:
         """Latest measured position (m, world) of a neighbour at sim time ``t_s``."""
         self._neighbour_pose[neighbour] = (float(t_s), np.asarray(position_m, dtype=float))
 
-    def _neighbour_prediction(self, t_s: float, neighbour: Optional[str],
+    def _neighbour_prediction(self, t_s: float, neighbour: str,
                               neighbour_reference: Optional[ReferenceTrack]) -> Optional[np.ndarray]:
+        """(N+1, 3) predicted path of one neighbour, or None without a fresh pose or a reference."""
         # Row 0 is the measured position; later rows follow the neighbour's planned motion.
-        if neighbour is None or neighbour_reference is None or neighbour not in self._neighbour_pose:
+        if neighbour_reference is None or neighbour not in self._neighbour_pose:
             return None
         t_pose, p_now = self._neighbour_pose[neighbour]
         if t_s - t_pose > self.params.pose_max_age_s or not np.all(np.isfinite(p_now)):
@@ -88,8 +89,8 @@ class DroneController:
         ref = neighbour_reference.horizon(t_s, self.mpc.horizon, self.mpc.params.control_period_s)[:, 0:3]
         return ref - ref[0] + p_now
 
-    def _lingp_for_step(self, t_s: float, neighbour: Optional[str], have_neighbour: bool):
-        """(lingp (D, c) or None, used, age_s, failsafe, message)."""
+    def _lingp_for_step(self, t_s: float, have_neighbours: bool, predicted: Sequence[str]):
+        """(lingp (D (K, 3, 3), c) or None, used, age_s, failsafe, message) for the K ``predicted`` neighbours."""
         if self.controller != "linmpc_lingp":
             age = -1.0 if self.lingp is None else t_s - self.lingp.t_s
             return None, False, age, FAILSAFE_NONE, ""
@@ -101,17 +102,20 @@ class DroneController:
         if age > self.params.lingp_max_age_s:
             return None, False, age, FAILSAFE_NOMINAL_MPC, (
                 f"LinGP is {age:.3f} s old (limit {self.params.lingp_max_age_s} s): nominal MPC")
-        if neighbour is None:
+        if not have_neighbours:
             return None, False, age, FAILSAFE_NONE, ""
-        if not have_neighbour:
-            # Without a predicted neighbour d_k cannot be propagated: hold the force at d0.
-            return (np.zeros((3, 3)), sum((t.mean_n for t in self.lingp.terms), np.zeros(3))), True, age, \
-                FAILSAFE_NONE, ""
-        return self.lingp.affine_for(neighbour), True, age, FAILSAFE_NONE, ""
+        # A neighbour without a predicted path cannot propagate its d_k: its force is held at d0 (in c).
+        return self.lingp.affine_for_all(predicted), True, age, FAILSAFE_NONE, ""
 
-    def step(self, t_s: float, x: np.ndarray, reference: ReferenceTrack, neighbour: Optional[str] = None,
-             neighbour_reference: Optional[ReferenceTrack] = None) -> DroneStep:
-        """Compute this drone's rotor command at sim time ``t_s`` from the measured state ``x`` (12,)."""
+    def step(self, t_s: float, x: np.ndarray, reference: ReferenceTrack,
+             neighbours: Optional[Mapping[str, Optional[ReferenceTrack]]] = None) -> DroneStep:
+        """Compute this drone's rotor command at sim time ``t_s`` from the measured state ``x`` (12,).
+
+        ``neighbours`` maps each neighbour's name to its reference track (None if not received):
+        a neighbour with a reference and a fresh pose gets a predicted path (its reference shifted
+        to its measured position), its LinGP term along that path and a collision half-space; the
+        LinGP terms of the others act as constants. None or empty: no neighbour.
+        """
         x = np.asarray(x, dtype=float)
         ref = reference.horizon(t_s, self.mpc.horizon, self.mpc.params.control_period_s)
         if x.shape != (12,) or not np.all(np.isfinite(x)):
@@ -119,8 +123,13 @@ class DroneController:
                                       "not run", False, -1.0 if self.lingp is None else t_s - self.lingp.t_s,
                                       FAILSAFE_HOLD, "state not finite: holding the hover command")
             return DroneStep(self.hover_command_sq, status, None)
-        nb = self._neighbour_prediction(t_s, neighbour, neighbour_reference)
-        lingp, used, age, failsafe, message = self._lingp_for_step(t_s, neighbour, nb is not None)
+        paths = {}
+        for name, track in (neighbours or {}).items():
+            path = self._neighbour_prediction(t_s, name, track)
+            if path is not None:
+                paths[name] = path
+        lingp, used, age, failsafe, message = self._lingp_for_step(t_s, bool(neighbours), list(paths))
+        nb = np.stack(list(paths.values())) if paths else None
         res = self.mpc.step(t_s, x, ref, nb, lingp)
         if res.fallback_used:
             failsafe, message = FAILSAFE_LQR, f"QP failed ({res.status}): clamped LQR"

@@ -1,39 +1,84 @@
-"""The linearizer role: latest GP model + current relative positions -> one LinGP per drone.
+"""The linearizer role: latest force model + current relative positions -> one LinGP per drone.
 
 Runs on a fixed schedule of sim time (``rate_hz``, 10 Hz by default). An output is marked
-invalid, with the reason, when there is no model yet or when the drone's own pose or a
-neighbour's pose is missing or older than ``pose_max_age_s``. Each neighbour inside
-``interaction_radius_m`` is linearized separately (one term each), so the MPC can keep the
-neighbour it predicts and fold the others into c.
+invalid, with the reason, when there is no model yet, when the drone's own pose or a
+neighbour's pose is missing or older than ``pose_max_age_s``, or when the model has no
+component for a (receiver type, source type) pair. Each neighbour inside
+``interaction_radius_m`` is linearized separately with its pair's GP (one term each), so the
+MPC predicts each neighbour along its own path and folds the unpredicted ones into c.
 """
 
 from __future__ import annotations
 
-from typing import Optional, Sequence
+from typing import Mapping, Optional, Protocol, Sequence, Union
 
 import numpy as np
 
 from lingp_mpc_ros.roles.fly_params import LinearizerParams
+from lingp_mpc_ros.errors import LingpError
 from lingp_mpc_ros.gp.lingp import linearize
 from lingp_mpc_ros.gp.model import FastPredictor, GPModel
 from lingp_mpc_ros.interfaces.lingp_msgs import LinGPTerm, StampedLinGP
 
 
-class LinearizerCore:
-    """Holds the latest model and poses; :meth:`tick` produces the due linearizations."""
+#: Type name of a drone the linearizer has no type for (the force model's wildcard).
+ANY_TYPE = "*"
 
-    def __init__(self, params: LinearizerParams | None = None) -> None:
+
+class PairForceModel(Protocol):
+    """What the linearizer needs of a swarm force model: one GP per (receiver, source) type pair."""
+
+    model_version: int
+
+    def component(self, receiver_type: str, source_type: str) -> GPModel: ...
+
+
+class _EveryPair:
+    """A single GPModel as the force model of every type pair."""
+
+    def __init__(self, model: GPModel) -> None:
+        self.model = model
+        self.model_version = model.model_version
+
+    def component(self, receiver_type: str, source_type: str) -> GPModel:
+        return self.model
+
+
+class LinearizerCore:
+    """Holds the latest model and poses; :meth:`tick` produces the due linearizations.
+
+    Parameters
+    ----------
+    params
+        Rate, pose age limit, interaction radius.
+    vehicle_types
+        Drone id -> vehicle type name, to pick each pair's GP; drones not in it are of type
+        ``"*"`` (None: every drone is).
+    """
+
+    def __init__(self, params: LinearizerParams | None = None,
+                 vehicle_types: Mapping[str, str] | None = None) -> None:
         self.params = params or LinearizerParams()
-        self.model: Optional[GPModel] = None
-        self._predictor: Optional[FastPredictor] = None
+        self.vehicle_types = dict(vehicle_types or {})
+        self.model: Union[PairForceModel, GPModel, None] = None
+        self._pairs: Optional[PairForceModel] = None
+        self._predictors: dict[int, FastPredictor] = {}
         self._poses: dict[str, tuple[float, np.ndarray]] = {}
         self._next_tick_s: Optional[float] = None
         self._period_s = 1.0 / self.params.rate_hz
 
-    def set_model(self, model: GPModel) -> None:
-        """Replace the model (on every ``/gp/model``)."""
+    def set_model(self, model: Union[PairForceModel, GPModel]) -> None:
+        """Replace the model (on every ``/gp/model``): a swarm force model, or one GP for every pair."""
         self.model = model
-        self._predictor = model.fast_predictor()
+        self._pairs = _EveryPair(model) if isinstance(model, GPModel) else model
+        self._predictors = {}
+
+    def _predictor(self, component: GPModel) -> FastPredictor:
+        # Keyed by identity: a model's components are fixed objects until the next set_model.
+        key = id(component)
+        if key not in self._predictors:
+            self._predictors[key] = component.fast_predictor()
+        return self._predictors[key]
 
     def update_pose(self, drone: str, t_s: float, position_m: np.ndarray) -> None:
         """Latest measured position (m, world) of ``drone``, stamped at sim time ``t_s``."""
@@ -62,7 +107,7 @@ class LinearizerCore:
         return p, ""
 
     def linearize(self, t_s: float, drone: str, neighbours: Sequence[str]) -> StampedLinGP:
-        """The LinGP of ``drone`` against ``neighbours`` at sim time ``t_s``."""
+        """The LinGP of ``drone`` against ``neighbours`` at sim time ``t_s``: one term per neighbour in range."""
         if self.model is None:
             return StampedLinGP.invalid(t_s, drone, "no GP model yet")
         version = int(self.model.model_version)
@@ -77,7 +122,11 @@ class LinearizerCore:
             d0 = p_nb - p_self
             if np.linalg.norm(d0) > self.params.interaction_radius_m:
                 continue
-            terms.append(LinGPTerm.from_lingp(nb, linearize(self.model, d0, self._predictor)))
+            try:
+                gp = self._pairs.component(self.vehicle_types.get(drone, ANY_TYPE), self.vehicle_types.get(nb, ANY_TYPE))
+            except LingpError as exc:
+                return StampedLinGP.invalid(t_s, drone, f"no force model for {drone} <- {nb}: {exc}", version)
+            terms.append(LinGPTerm.from_lingp(nb, linearize(gp, d0, self._predictor(gp))))
         return StampedLinGP(float(t_s), drone, True, "", version, tuple(terms))
 
     def tick(self, t_s: float, drones: Sequence[str]) -> list[StampedLinGP]:

@@ -43,10 +43,10 @@ def test_lingp_older_than_limit_falls_back_to_nominal_mpc_and_says_so():
         ctl = _controller("linmpc_lingp")
         ctl.set_neighbour_pose("cf2", 0.3, p_up)
         ctl.set_lingp(StampedLinGP(t_lingp, lg.drone, True, "", 1, lg.terms))
-        outs[name] = ctl.step(0.31, x, _hover_track(p_lo), "cf2", _hover_track(p_up))
+        outs[name] = ctl.step(0.31, x, _hover_track(p_lo), {"cf2": _hover_track(p_up)})
     nominal = _controller("linmpc")
     nominal.set_neighbour_pose("cf2", 0.3, p_up)
-    ref = nominal.step(0.31, x, _hover_track(p_lo), "cf2", _hover_track(p_up))
+    ref = nominal.step(0.31, x, _hover_track(p_lo), {"cf2": _hover_track(p_up)})
     assert outs["fresh"].status.lingp_used and outs["fresh"].status.failsafe == FAILSAFE_NONE
     assert not outs["stale"].status.lingp_used and outs["stale"].status.failsafe == FAILSAFE_NOMINAL_MPC
     diff = np.abs(outs["stale"].u_sq - ref.u_sq)
