@@ -30,6 +30,7 @@ only that the slack step is the projection onto a closed convex set, which the i
 
 from __future__ import annotations
 
+import functools
 import itertools
 import time
 
@@ -94,63 +95,81 @@ def project_on_halfspaces(points: np.ndarray, normals: np.ndarray, offsets: np.n
     Parameters
     ----------
     points
-        (M, 3) points t_k.
+        (M, 3) points t_m.
     normals, offsets
-        (M, K, 3) unit normals n_jk and (M, K) offsets b_jk of {h : n_jk^T h >= b_jk}; an
+        (M, K, 3) unit normals n_mj and (M, K) offsets b_mj of {h : n_mj^T h >= b_mj}; an
         offset of -inf disables a half-space.
 
     Returns
     -------
     numpy.ndarray
-        (M, 3) argmin |h - t_k| over the intersection (assumed non-empty; with an empty one the
-        point of the best-matching active set is returned, which the ADMM reports as unconverged).
+        (M, 3) argmin |h - t_m| over the intersection. If it is empty, the point moved onto its
+        most violated half-space is returned (the ADMM then cannot converge and says so).
 
     Notes
     -----
     A point violating at most one half-space, and satisfying the others after the move along that
     normal, is projected in closed form (the only case for K <= 1 and the usual one for any K).
-    Otherwise the KKT conditions h = t + sum_{j in A} l_j n_j, l >= 0, n_j^T h = b_j on the active
-    set A, feasibility elsewhere, are checked over the linearly independent subsets A of at most
-    3 half-spaces (in R^3 an optimal multiplier vector supported on such a subset exists); the
-    projection is unique, so the first subset that passes is it.
+    The others are solved through the KKT conditions h = t + sum_{j in A} l_j n_j, l >= 0,
+    n_j^T h = b_j on the active set A and feasibility elsewhere, checked (batched over the points)
+    for the linearly independent subsets A of at most 3 half-spaces: in R^3 an optimal multiplier
+    vector supported on such a subset exists, and the projection is unique, so the first subset
+    that passes is the answer.
     """
-    if normals.shape[1] == 0:
+    k_nb = normals.shape[1]
+    if k_nb == 0:
         return points.copy()
     violation = np.maximum(offsets - np.einsum("mki,mi->mk", normals, points), 0.0)
-    if normals.shape[1] == 1:
+    if k_nb == 1:
         return points + violation * normals[:, 0]
-    out = points.copy()
-    worst = np.argmax(violation, axis=1)
     rows = np.arange(points.shape[0])
-    out += violation[rows, worst][:, None] * normals[rows, worst]
-    feasible = np.all(np.einsum("mki,mi->mk", normals, out) >= offsets - 1e-12, axis=1)
-    for m in np.nonzero(~feasible)[0]:
-        out[m] = _project_active_set(points[m], normals[m], offsets[m])
+    worst = np.argmax(violation, axis=1)
+    out = points + violation[rows, worst][:, None] * normals[rows, worst]
+    todo = np.nonzero(np.any(np.einsum("mki,mi->mk", normals, out) < offsets - _FEASIBLE_TOL, axis=1))[0]
+    if todo.size:
+        out[todo] = _project_by_active_sets(points[todo], normals[todo], offsets[todo], out[todo])
     return out
 
 
-def _project_active_set(t: np.ndarray, normals: np.ndarray, offsets: np.ndarray) -> np.ndarray:
-    """Projection of one point (3,) by enumerating the active sets (see :func:`project_on_halfspaces`)."""
-    live = np.nonzero(np.isfinite(offsets))[0]
-    slack = normals[live] @ t - offsets[live]
-    best, best_violation = t, np.inf
-    for size in (1, 2, 3):
-        for subset in itertools.combinations(range(live.size), size):
-            idx = list(subset)
-            n_a = normals[live[idx]]
-            gram = n_a @ n_a.T
-            if np.linalg.cond(gram) > 1e10:
-                continue  # dependent normals: a smaller subset represents the same multipliers
-            lam = np.linalg.solve(gram, -slack[idx])
-            if np.any(lam < -1e-12):
-                continue
-            h = t + lam @ n_a
-            violation = float(np.max(offsets[live] - normals[live] @ h))
-            if violation <= 1e-10 * (1.0 + float(np.max(np.abs(offsets[live])))):
-                return h
-            if violation < best_violation:
-                best, best_violation = h, violation
-    return best
+#: Feasibility and sign tolerance of the active-set projection (m): far below the ADMM's 1e-4.
+_FEASIBLE_TOL = 1e-12
+
+
+@functools.lru_cache(maxsize=None)
+def _active_set_masks(k_nb: int) -> np.ndarray:
+    """(S, K) bool: the subsets of at most 3 of K half-spaces, smallest first."""
+    subsets = [c for size in (1, 2, 3) for c in itertools.combinations(range(k_nb), size)]
+    masks = np.zeros((len(subsets), k_nb), dtype=bool)
+    for i, c in enumerate(subsets):
+        masks[i, list(c)] = True
+    return masks
+
+
+def _project_by_active_sets(t: np.ndarray, normals: np.ndarray, offsets: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+    """The active-set enumeration of :func:`project_on_halfspaces` for points (R, 3), every
+    subset of every point in one batched solve (R S systems of size K)."""
+    masks = _active_set_masks(normals.shape[1]).astype(float)  # (S, K)
+    live = np.isfinite(offsets)
+    b = np.where(live, offsets, 0.0)
+    gram = np.einsum("rki,rli->rkl", normals, normals)
+    # Restricted to the subset, identity elsewhere: det = det of the subset's Gram matrix.
+    sel = masks[None, :, :, None] * masks[None, :, None, :]
+    eye = np.eye(normals.shape[1])
+    g_sub = sel * gram[:, None] + (1.0 - masks[None, :, :, None]) * eye
+    rhs = masks[None] * (b - np.einsum("rki,ri->rk", normals, t))[:, None]
+    # Unit normals: det in [0, 1], ~0 for dependent ones (a smaller subset covers those).
+    independent = np.linalg.det(g_sub) > 1e-9
+    g_sub[~independent] = eye
+    lam = np.linalg.solve(g_sub, rhs[..., None])[..., 0]  # (R, S, K), zero off the subset
+    h = t[:, None] + np.einsum("rsk,rki->rsi", lam, normals)
+    feasible = np.all(np.einsum("rki,rsi->rsk", normals, h) >= offsets[:, None] - _FEASIBLE_TOL, axis=2)
+    members_live = np.all(live[:, None] | (masks[None] == 0.0), axis=2)
+    valid = independent & feasible & members_live & np.all(lam >= -_FEASIBLE_TOL, axis=2)
+    first = np.argmax(valid, axis=1)
+    found = valid[np.arange(t.shape[0]), first]
+    out = fallback.copy()
+    out[found] = h[np.nonzero(found)[0], first[found]]
+    return out
 
 
 class AdmmBackend:

@@ -104,6 +104,9 @@ class OsqpBackend:
         """Solve the QP for one step's data."""
         t0 = time.perf_counter()
         p, n = self.problem, self.problem.horizon
+        k_nb = step.offsets_m.shape[1]
+        if k_nb > self.slots:
+            self._setup(k_nb)
         x_free = p.free_response(step)
         q = self._grad_map @ (x_free - step.x_ref[1:]).ravel() - p.rbar_diag * step.u_ref.ravel()
         tilt_free = x_free[:, TILT_IDX].ravel()
@@ -111,9 +114,6 @@ class OsqpBackend:
         nb = NU * n
         lo[nb : nb + 2 * n] -= tilt_free
         hi[nb : nb + 2 * n] -= tilt_free
-        k_nb = step.offsets_m.shape[1]
-        if k_nb > self.slots:
-            self._setup(k_nb)
         active = np.zeros((n, self.slots), dtype=bool)
         active[:, :k_nb] = step.collision_active
         if np.any(active):
