@@ -10,6 +10,10 @@ call of LinMpcController.step, printed as median / p95 and as ratios against an 
 A second measurement: ADMM iterations needed to get as close to a tight reference solution
 as OSQP's answer (default settings) is.
 
+A third: the same step with K = 0..4 neighbours (N = 20): the upper drone of the swap plus
+copies of its path offset by NEIGHBOUR_OFFSETS_M, each with its own synthetic downwash (summed
+in the simulated force) and its own LinGP term and collision half-space in the MPC.
+
 Usage:  .venv/bin/python bench/bench_control.py [--horizons 10 20 30] [--steps 800]
 """
 
@@ -36,6 +40,10 @@ def synthetic_downwash_n(d: np.ndarray) -> np.ndarray:
     return np.array([0.0, 0.0, -0.06 * np.exp(-lateral / (2 * 0.06**2)) * above])
 
 
+#: Offsets (m) of the neighbours' paths from the swap's upper drone; the first K are flown.
+NEIGHBOUR_OFFSETS_M = np.array([[0.0, 0.0, 0.0], [0.0, 0.2, 0.05], [0.0, -0.2, 0.1], [0.15, 0.0, 0.25]])
+
+
 def linearize(d0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """LinGP-style D (3, 3), c (3,) of the synthetic force around d0 (central differences)."""
     h = 1e-5
@@ -43,13 +51,16 @@ def linearize(d0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return jac, synthetic_downwash_n(d0) - jac @ d0
 
 
-def run(backend: str, horizon: int, steps: int) -> dict:
+def run(backend: str, horizon: int, steps: int, neighbours: int | None = None) -> dict:
+    """Closed-loop step timings; ``neighbours`` = K flies the first K paths of NEIGHBOUR_OFFSETS_M
+    (None: the upper drone only, passed as a single (N+1, 3) path as before K existed)."""
     params = dataclasses.replace(load_mpc_params(), horizon=horizon)
     planner = load_planner_params()
     dt = params.control_period_s
     plan = plan_swap(planner.swap)
     ctrl = LinMpcController(params, backend=backend)
     prob = ctrl.problem
+    offsets = NEIGHBOUR_OFFSETS_M[: 1 if neighbours is None else neighbours]
     x = np.zeros(12)
     x[0:3] = plan.lower_start_m
     lingp = None
@@ -57,9 +68,11 @@ def run(backend: str, horizon: int, steps: int) -> dict:
     for i in range(steps):
         t = i * dt
         ref = plan.lower.horizon(t, horizon, dt)
-        nb = plan.upper.horizon(t, horizon, dt)[:, 0:3]
-        if i % 10 == 0:
-            lingp = linearize(nb[0] - x[0:3])
+        paths = plan.upper.horizon(t, horizon, dt)[None, :, 0:3] + offsets[:, None, :]
+        nb = paths[0] if neighbours is None else (paths if len(offsets) else None)
+        if i % 10 == 0 and len(offsets):
+            terms = [linearize(path[0] - x[0:3]) for path in paths]
+            lingp = terms[0] if neighbours is None else (np.stack([d for d, _ in terms]), sum(c for _, c in terms))
         t0 = time.perf_counter()
         res = ctrl.step(t, x, ref, nb, lingp)
         t1 = time.perf_counter()
@@ -72,17 +85,21 @@ def run(backend: str, horizon: int, steps: int) -> dict:
         iters.append(res.iterations)
         fallbacks += res.fallback_used
         failures += not res.success
-        x = rk4_step(x, res.u_sq, params.model, dt, force_world_n=synthetic_downwash_n(nb[0] - x[0:3]))
-        min_sep = min(min_sep, float(np.linalg.norm(nb[0] - x[0:3])))
+        force = sum((synthetic_downwash_n(path[0] - x[0:3]) for path in paths), np.zeros(3))
+        x = rk4_step(x, res.u_sq, params.model, dt, force_world_n=force)
+        if len(offsets):
+            min_sep = min(min_sep, float(np.min(np.linalg.norm(paths[:, 0] - x[0:3], axis=1))))
     del u_lqr_sq
     st, lq = np.array(step_times[20:]), np.array(lqr_times[20:])  # skip the first steps (cold caches)
     return {
         "backend": backend,
         "N": horizon,
+        "K": len(offsets),
         "median_ms": 1e3 * np.median(st),
         "p95_ms": 1e3 * np.percentile(st, 95),
         "lqr_median_ms": 1e3 * np.median(lq),
         "ratio_median": np.median(st) / np.median(lq),
+        "ratio_p95": np.percentile(st, 95) / np.median(lq),
         "iters_median": float(np.median(iters)),
         "iters_max": int(np.max(iters)),
         "not_converged": failures,
@@ -142,6 +159,16 @@ def main() -> None:
             )
     counts = admm_iterations_to_osqp_accuracy(20, args.steps)
     print(f"ADMM iterations to OSQP's accuracy (N=20, {len(counts)} sampled steps): median {np.median(counts):.0f}, max {max(counts)}")
+    print(f"K neighbours (N=20; x LQR = median and p95 step over the median LQR step of the same run):")
+    print(f"{'backend':7s} {'K':>3s} {'median ms':>10s} {'p95 ms':>8s} {'LQR ms':>8s} {'x LQR':>7s} {'p95 x':>7s} {'it med':>6s} {'it max':>6s} {'unconv':>6s} {'fallbk':>6s} {'min sep m':>9s}")
+    for k_nb in range(len(NEIGHBOUR_OFFSETS_M) + 1):
+        for backend in ("admm", "osqp"):
+            r = run(backend, 20, args.steps, neighbours=k_nb)
+            print(
+                f"{r['backend']:7s} {r['K']:3d} {r['median_ms']:10.3f} {r['p95_ms']:8.3f} {r['lqr_median_ms']:8.4f} "
+                f"{r['ratio_median']:7.1f} {r['ratio_p95']:7.1f} {r['iters_median']:6.0f} {r['iters_max']:6d} {r['not_converged']:6d} "
+                f"{r['fallbacks']:6d} {r['min_sep_m']:9.3f}"
+            )
 
 
 if __name__ == "__main__":
