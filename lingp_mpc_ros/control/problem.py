@@ -70,15 +70,15 @@ def checked_lingp(lingp, n_neighbours: int) -> tuple[np.ndarray, np.ndarray] | N
         return None
     d_mat = np.asarray(lingp[0], dtype=float)
     c_vec = np.asarray(lingp[1], dtype=float)
-    if c_vec.shape != (3,) or not np.all(np.isfinite(c_vec)):
+    if c_vec.shape != (3,) or not np.isfinite(c_vec).all():
         raise DataError(f"lingp c: expected a finite array of shape (3,) (N), got {c_vec.shape}")
     if d_mat.shape == (3, 3) and n_neighbours <= 1:
         d_mat = d_mat[None]
     if n_neighbours == 0:
-        if np.any(d_mat != 0.0):
+        if d_mat.any():
             raise DataError("lingp D is nonzero but neighbour_positions is None: d_k cannot be predicted")
         return np.zeros((0, 3, 3)), c_vec
-    if d_mat.shape != (n_neighbours, 3, 3) or not np.all(np.isfinite(d_mat)):
+    if d_mat.shape != (n_neighbours, 3, 3) or not np.isfinite(d_mat).all():
         raise DataError(f"lingp D: expected a finite array of shape ({n_neighbours}, 3, 3) (N/m), one matrix per "
                         f"neighbour of neighbour_positions, got {np.asarray(lingp[0]).shape}")
     return d_mat, c_vec
@@ -222,7 +222,8 @@ class MpcProblem:
         d_mat, c_vec = checked
         force = np.broadcast_to(c_vec, (n, 3))
         if nb is not None and nb.shape[0] > 0:
-            d = (nb[:, 0:1] - x0[0:3]) + (nb[:, :n] - nb[:, 0:1]) - (x_ref[:n, 0:3] - x_ref[0, 0:3])
+            # d_jk = nb_jk - (p_0 + r_k - r_0): the drone moving along its plan from where it is.
+            d = nb[:, :n] - (x0[0:3] + x_ref[:n, 0:3] - x_ref[0, 0:3])
             force = force + np.einsum("jkc,jrc->kr", d, d_mat)
         return force @ self.g.T
 
@@ -253,14 +254,17 @@ class MpcProblem:
             return normals, offsets
         nb = np.swapaxes(neighbour_positions_m[:, 1 : n + 1], 0, 1)  # (N, K, 3)
         rel = predicted_positions_m[:, None, :] - nb
-        dist = np.linalg.norm(rel, axis=2)
+        dist = np.sqrt(np.einsum("nki,nki->nk", rel, rel))
         cons = self.params.constraints
         active = dist < cons.collision_activation_m
+        if not active.any():
+            return normals, offsets
         # Coincident predictions give no direction; separate vertically (the swap's geometry).
         degenerate = dist < 1e-9
-        rel[degenerate] = np.array([0.0, 0.0, 1.0])
-        dist[degenerate] = 1.0
+        if degenerate.any():
+            rel[degenerate] = np.array([0.0, 0.0, 1.0])
+            dist[degenerate] = 1.0
         unit = rel / dist[..., None]
-        normals[active] = unit[active]
-        offsets[active] = cons.min_separation_m + np.sum(unit[active] * nb[active], axis=1)
+        normals = np.where(active[..., None], unit, 0.0)
+        offsets = np.where(active, cons.min_separation_m + np.einsum("nki,nki->nk", unit, nb), -np.inf)
         return normals, offsets

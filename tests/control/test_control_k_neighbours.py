@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from conftest import tight_params
 from scipy.optimize import minimize
+from test_control_mpc import _moving_reference, _unconstrained_params, _x_ref
 
 from lingp_mpc_ros.control import LinMpcController, load_mpc_params
 from lingp_mpc_ros.control.admm_backend import project_on_halfspaces
@@ -15,25 +16,6 @@ from lingp_mpc_ros.errors import DataError
 from tests.mpc_truth import hover_model, mpc_by_rollout, terminal_weight
 
 BACKENDS = ("admm", "osqp")
-
-
-def _unconstrained_params(horizon):
-    p = tight_params(horizon=horizon, tilt_max_rad=1.5)
-    return dataclasses.replace(p, model=dataclasses.replace(p.model, rotor_speed_max_radps=1e5))
-
-
-def _moving_reference(n):
-    ref = np.zeros((n + 1, 6))
-    ref[:, 0] = np.linspace(0.0, 0.05, n + 1)
-    ref[:, 2] = 1.0
-    ref[:, 3] = 0.05 / (n * 0.01)
-    return ref
-
-
-def _x_ref(ref):
-    x_ref = np.zeros((ref.shape[0], 12))
-    x_ref[:, 0:3], x_ref[:, 6:9] = ref[:, 0:3], ref[:, 3:6]
-    return x_ref
 
 
 def _far_neighbours(n, k):
