@@ -16,10 +16,22 @@ w_k = G (D d_k + c) only appears in this linear pass, so a new LinGP (D, c) cost
 Both passes are linear in their inputs, so they are applied once to a batch of unit vectors
 at construction: the resulting matrices are exactly these passes, and an iteration becomes
 one small matrix-vector product plus vectorized projections and dual updates.
+
+K neighbours: there is still ONE position slack h_k per step, constrained to the intersection
+of the K collision half-spaces {h : n_jk^T h >= b_jk for all j}, and the slack update is the
+exact Euclidean projection onto that polyhedron (:func:`project_on_halfspaces`). The augmented
+term rho_p / 2 |p_k - h_k + y_k|^2 therefore has one copy per step whatever K is, so the primal
+block's weights (Q + diag(rho_x), R + rho_u I), its Riccati solution and the precomputed maps
+above do not depend on K and stay exact. (One slack per neighbour instead would add K copies
+of that term, i.e. a K rho_p position weight: a new factorization for every K, or penalties
+rho_p / K per copy, which dilute the constraint and slow convergence as K grows.) ADMM needs
+only that the slack step is the projection onto a closed convex set, which the intersection is.
 """
 
 from __future__ import annotations
 
+import functools
+import itertools
 import time
 
 import numpy as np
@@ -75,6 +87,89 @@ def forward_pass(
         u[k] = -lqr.k @ x[k] - d[k]
         x[k + 1] = a @ x[k] + b @ u[k] + w[k]
     return x, u
+
+
+def project_on_halfspaces(points: np.ndarray, normals: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+    """Euclidean projection of each point onto the intersection of its half-spaces.
+
+    Parameters
+    ----------
+    points
+        (M, 3) points t_m.
+    normals, offsets
+        (M, K, 3) unit normals n_mj and (M, K) offsets b_mj of {h : n_mj^T h >= b_mj}; an
+        offset of -inf disables a half-space.
+
+    Returns
+    -------
+    numpy.ndarray
+        (M, 3) argmin |h - t_m| over the intersection. If it is empty, the point moved onto its
+        most violated half-space is returned (the ADMM then cannot converge and says so).
+
+    Notes
+    -----
+    A point violating at most one half-space, and satisfying the others after the move along that
+    normal, is projected in closed form (the only case for K <= 1 and the usual one for any K).
+    The others are solved through the KKT conditions h = t + sum_{j in A} l_j n_j, l >= 0,
+    n_j^T h = b_j on the active set A and feasibility elsewhere, checked (batched over the points)
+    for the linearly independent subsets A of at most 3 half-spaces: in R^3 an optimal multiplier
+    vector supported on such a subset exists, and the projection is unique, so the first subset
+    that passes is the answer.
+    """
+    k_nb = normals.shape[1]
+    if k_nb == 0:
+        return points.copy()
+    violation = np.maximum(offsets - np.einsum("mki,mi->mk", normals, points), 0.0)
+    if k_nb == 1:
+        return points + violation * normals[:, 0]
+    rows = np.arange(points.shape[0])
+    worst = np.argmax(violation, axis=1)
+    out = points + violation[rows, worst][:, None] * normals[rows, worst]
+    todo = np.nonzero(np.any(np.einsum("mki,mi->mk", normals, out) < offsets - _FEASIBLE_TOL, axis=1))[0]
+    if todo.size:
+        out[todo] = _project_by_active_sets(points[todo], normals[todo], offsets[todo], out[todo])
+    return out
+
+
+#: Feasibility and sign tolerance of the active-set projection (m): far below the ADMM's 1e-4.
+_FEASIBLE_TOL = 1e-12
+
+
+@functools.lru_cache(maxsize=None)
+def _active_set_masks(k_nb: int) -> np.ndarray:
+    """(S, K) bool: the subsets of at most 3 of K half-spaces, smallest first."""
+    subsets = [c for size in (1, 2, 3) for c in itertools.combinations(range(k_nb), size)]
+    masks = np.zeros((len(subsets), k_nb), dtype=bool)
+    for i, c in enumerate(subsets):
+        masks[i, list(c)] = True
+    return masks
+
+
+def _project_by_active_sets(t: np.ndarray, normals: np.ndarray, offsets: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+    """The active-set enumeration of :func:`project_on_halfspaces` for points (R, 3), every
+    subset of every point in one batched solve (R S systems of size K)."""
+    masks = _active_set_masks(normals.shape[1]).astype(float)  # (S, K)
+    live = np.isfinite(offsets)
+    b = np.where(live, offsets, 0.0)
+    gram = np.einsum("rki,rli->rkl", normals, normals)
+    # Restricted to the subset, identity elsewhere: det = det of the subset's Gram matrix.
+    sel = masks[None, :, :, None] * masks[None, :, None, :]
+    eye = np.eye(normals.shape[1])
+    g_sub = sel * gram[:, None] + (1.0 - masks[None, :, :, None]) * eye
+    rhs = masks[None] * (b - np.einsum("rki,ri->rk", normals, t))[:, None]
+    # Unit normals: det in [0, 1], ~0 for dependent ones (a smaller subset covers those).
+    independent = np.linalg.det(g_sub) > 1e-9
+    g_sub[~independent] = eye
+    lam = np.linalg.solve(g_sub, rhs[..., None])[..., 0]  # (R, S, K), zero off the subset
+    h = t[:, None] + np.einsum("rsk,rki->rsi", lam, normals)
+    feasible = np.all(np.einsum("rki,rsi->rsk", normals, h) >= offsets[:, None] - _FEASIBLE_TOL, axis=2)
+    members_live = np.all(live[:, None] | (masks[None] == 0.0), axis=2)
+    valid = independent & feasible & members_live & np.all(lam >= -_FEASIBLE_TOL, axis=2)
+    first = np.argmax(valid, axis=1)
+    found = valid[np.arange(t.shape[0]), first]
+    out = fallback.copy()
+    out[found] = h[np.nonzero(found)[0], first[found]]
+    return out
 
 
 class AdmmBackend:
@@ -174,11 +269,9 @@ class AdmmBackend:
             target = relaxed + dual
             new_slack = np.empty_like(slack)
             np.clip(target[:nbx], self._lo, self._hi, out=new_slack[:nbx])
-            pos = target[nbx:].reshape(n, 3)
             if any_halfspace:
-                # Projection on {h : n^T h >= b}: move along n by the violation (inactive rows: b = -inf).
-                violation = np.maximum(offsets - np.einsum("ki,ki->k", normals, pos), 0.0)
-                new_slack[nbx:] = (pos + violation[:, None] * normals).ravel()
+                # Projection on the intersection of the step's half-spaces (inactive: b = -inf).
+                new_slack[nbx:] = project_on_halfspaces(target[nbx:].reshape(n, 3), normals, offsets).ravel()
             else:
                 new_slack[nbx:] = target[nbx:]
             dual += relaxed - new_slack
