@@ -29,43 +29,61 @@ _LOG_2PI = float(np.log(2 * np.pi))
 def nll_exact(kernel: Kernel, log_noise: float, x: np.ndarray, y: np.ndarray,
               jitter: float = 1e-8, with_grad: bool = True):
     """Exact negative log marginal likelihood and its gradient w.r.t. [theta, log s2]."""
-    n = x.shape[0]
-    s2 = float(np.exp(log_noise))
-    kmat = kernel(x, x) + s2 * np.eye(n)
-    chol = jitter_cholesky(kmat, jitter, what="K + noise")
+    out = exact_nll_terms(kernel(x, x), float(np.exp(log_noise)), y, jitter, with_grad)
+    if not with_grad:
+        return out
+    nll, inner, grad_noise = out
+    grad = 0.5 * np.einsum("pij,ij->p", kernel.grad_log_params(x, x), inner)
+    return nll, np.concatenate([grad, [grad_noise]])
+
+
+def exact_nll_terms(kff: np.ndarray, s2: float, y: np.ndarray, jitter: float, with_grad: bool = True):
+    """NLL of y ~ N(0, Kff + s2 I) for a noise-free prior covariance ``kff`` (N, N).
+
+    With ``with_grad``: ``(nll, inner, dnll/dlog s2)`` where ``inner = (Kff + s2 I)^-1 - alpha alpha^T``,
+    so that dnll/dp = tr(inner dKff/dp) / 2 for any parameter p of Kff.
+    """
+    n = y.shape[0]
+    chol = jitter_cholesky(kff + s2 * np.eye(n), jitter, what="K + noise")
     alpha = scipy.linalg.cho_solve((chol, True), y, check_finite=False)
     nll = 0.5 * float(y @ alpha) + float(np.log(np.diag(chol)).sum()) + 0.5 * n * _LOG_2PI
     if not with_grad:
         return nll
     kinv = scipy.linalg.cho_solve((chol, True), np.eye(n), check_finite=False)
     inner = kinv - np.outer(alpha, alpha)
-    dk = kernel.grad_log_params(x, x)
-    grad = 0.5 * np.einsum("pij,ij->p", dk, inner)
-    grad_noise = 0.5 * s2 * float(np.trace(inner))
-    return nll, np.concatenate([grad, [grad_noise]])
+    return nll, inner, 0.5 * s2 * float(np.trace(inner))
 
 
-def _dtc_parts(kernel, s2, x, z, jitter, kuu=None, kfu=None):
-    kuu = kernel(z, z) if kuu is None else kuu
-    kfu = kernel(x, z) if kfu is None else kfu
+def _dtc_parts(kuu, kfu, s2, jitter):
     luu = jitter_cholesky(kuu, jitter, what="Kuu (inducing inputs)")
     v = scipy.linalg.solve_triangular(luu, kfu.T, lower=True, check_finite=False)  # (M, N)
-    amat = np.eye(z.shape[0]) + (v @ v.T) / s2
+    amat = np.eye(kuu.shape[0]) + (v @ v.T) / s2
     la = jitter_cholesky(amat, jitter, what="I + V V^T / s2")
-    return kuu, kfu, luu, v, la
+    return luu, v, la
 
 
 def nll_dtc(kernel: Kernel, log_noise: float, x: np.ndarray, y: np.ndarray, z: np.ndarray,
             jitter: float = 1e-8, with_grad: bool = True):
     """DTC negative log marginal likelihood and its gradient w.r.t. [theta, log s2] (Z fixed)."""
-    n = x.shape[0]
     s2 = float(np.exp(log_noise))
-    if with_grad:
-        kfu, dkfu = kernel.gram_and_grad(x, z)
-        kuu, dkuu = kernel.gram_and_grad(z, z)
-    else:
-        kfu = kuu = None
-    kuu, kfu, luu, v, la = _dtc_parts(kernel, s2, x, z, jitter, kuu, kfu)
+    if not with_grad:
+        return dtc_nll_terms(kernel(z, z), kernel(x, z), s2, y, jitter, with_grad=False)
+    kfu, dkfu = kernel.gram_and_grad(x, z)
+    kuu, dkuu = kernel.gram_and_grad(z, z)
+    nll, w_fu, w_uu, grad_noise = dtc_nll_terms(kuu, kfu, s2, y, jitter)
+    grad = np.einsum("pij,ij->p", dkfu, w_fu) - 0.5 * np.einsum("pij,ij->p", dkuu, w_uu)
+    return nll, np.concatenate([grad, [grad_noise]])
+
+
+def dtc_nll_terms(kuu: np.ndarray, kfu: np.ndarray, s2: float, y: np.ndarray, jitter: float,
+                  with_grad: bool = True):
+    """NLL of y ~ N(0, Kfu Kuu^-1 Kuf + s2 I) (DTC) from ``kuu`` (M, M) and ``kfu`` (N, M).
+
+    With ``with_grad``: ``(nll, w_fu, w_uu, dnll/dlog s2)`` such that for any parameter p
+    dnll/dp = sum(w_fu * dKfu/dp) - sum(w_uu * dKuu/dp) / 2.
+    """
+    n = y.shape[0]
+    luu, v, la = _dtc_parts(kuu, kfu, s2, jitter)
     vy = v @ y
     c = scipy.linalg.solve_triangular(la, vy, lower=True, check_finite=False)
     quad = (float(y @ y) - float(c @ c) / s2) / s2
@@ -75,7 +93,7 @@ def nll_dtc(kernel: Kernel, log_noise: float, x: np.ndarray, y: np.ndarray, z: n
         return nll
 
     # Everything in M-space: B = Kuu^-1 Kuf = Luu^-T V, Sigma^-1 = I/s2 - V^T A^-1 V / s2^2.
-    m = z.shape[0]
+    m = kuu.shape[0]
     gram = v @ v.T
     linv = scipy.linalg.solve_triangular(luu, np.eye(m), lower=True, check_finite=False)
     ainv = scipy.linalg.cho_solve((la, True), np.eye(m), check_finite=False)
@@ -84,10 +102,8 @@ def nll_dtc(kernel: Kernel, log_noise: float, x: np.ndarray, y: np.ndarray, z: n
     bvec = linv.T @ (v @ alpha)
     w_fu = v.T @ hmat - np.outer(alpha, bvec)
     w_uu = linv.T @ gram @ hmat - np.outer(bvec, bvec)
-    grad = np.einsum("pij,ij->p", dkfu, w_fu) - 0.5 * np.einsum("pij,ij->p", dkuu, w_uu)
     tr_sinv = n / s2 - float(np.sum(ainv * gram)) / s2**2
-    grad_noise = 0.5 * s2 * (tr_sinv - float(alpha @ alpha))
-    return nll, np.concatenate([grad, [grad_noise]])
+    return nll, w_fu, w_uu, 0.5 * s2 * (tr_sinv - float(alpha @ alpha))
 
 
 def select_inducing(x: np.ndarray, num: int, method: str, seed: int, kernel: Optional[Kernel] = None) -> np.ndarray:
@@ -179,17 +195,52 @@ def build_model(kernel: Kernel, noise_variance_n2: float, x: np.ndarray, y: np.n
     """Predictor form for fixed hyper-parameters: exact when ``z`` is None, else DTC on ``z``."""
     s2 = float(noise_variance_n2)
     if z is None:
-        chol = jitter_cholesky(kernel(x, x) + s2 * np.eye(x.shape[0]), jitter, what="K + noise")
-        kinv = scipy.linalg.cho_solve((chol, True), np.eye(x.shape[0]), check_finite=False)
+        kinv = exact_posterior(kernel(x, x), s2, jitter)
         return GPModel(kernel, x.copy(), kinv @ y, kinv, s2, output_component, method="exact")
-    _, kfu, luu, v, la = _dtc_parts(kernel, s2, x, z, jitter)
-    # Sigma = Luu^-T A^-1 Luu^-1; w = Sigma Kuf y / s2; S = Kuu^-1 - Sigma
-    linv = scipy.linalg.solve_triangular(luu, np.eye(z.shape[0]), lower=True, check_finite=False)
-    ainv = scipy.linalg.cho_solve((la, True), np.eye(z.shape[0]), check_finite=False)
+    weights, smat = dtc_posterior(kernel(z, z), kernel(x, z), s2, y, jitter)
+    return GPModel(kernel, z.copy(), weights, smat, s2, output_component, method="sparse")
+
+
+def exact_posterior(kff: np.ndarray, s2: float, jitter: float) -> np.ndarray:
+    """(Kff + s2 I)^-1 for a noise-free prior covariance ``kff`` (N, N)."""
+    chol = jitter_cholesky(kff + s2 * np.eye(kff.shape[0]), jitter, what="K + noise")
+    return scipy.linalg.cho_solve((chol, True), np.eye(kff.shape[0]), check_finite=False)
+
+
+def dtc_posterior(kuu: np.ndarray, kfu: np.ndarray, s2: float, y: np.ndarray, jitter: float) -> tuple[np.ndarray, np.ndarray]:
+    """DTC predictor form on the inducing inputs: weights w (M,) and variance matrix S (M, M).
+
+    Sigma = (Kuu + Kuf Kfu / s2)^-1 = Luu^-T A^-1 Luu^-1; w = Sigma Kuf y / s2; S = Kuu^-1 - Sigma.
+    """
+    luu, _, la = _dtc_parts(kuu, kfu, s2, jitter)
+    m = kuu.shape[0]
+    linv = scipy.linalg.solve_triangular(luu, np.eye(m), lower=True, check_finite=False)
+    ainv = scipy.linalg.cho_solve((la, True), np.eye(m), check_finite=False)
     sigma = linv.T @ ainv @ linv
-    weights = sigma @ (kfu.T @ y) / s2
     smat = linv.T @ linv - sigma
-    return GPModel(kernel, z.copy(), weights, 0.5 * (smat + smat.T), s2, output_component, method="sparse")
+    return sigma @ (kfu.T @ y) / s2, 0.5 * (smat + smat.T)
+
+
+def minimise_nll(objective, phi0: np.ndarray, bounds: list[tuple[float, float]], cfg: GPConfig,
+                 what: str = "fit_gp") -> tuple[np.ndarray, bool, str, float, int]:
+    """L-BFGS-B from ``phi0`` and ``cfg.restarts`` seeded perturbations; the best finite end.
+
+    Returns ``(phi, success, message, nll, n_starts)``; warns when the best start did not converge.
+    """
+    lo, hi = np.array(bounds).T
+    rng = np.random.default_rng(cfg.seed)
+    starts = [phi0] + [np.clip(phi0 + rng.normal(0, 1.0, phi0.size), lo, hi) for _ in range(int(cfg.restarts))]
+    best = None
+    for start in starts:
+        res = scipy.optimize.minimize(objective, start, jac=True, method="L-BFGS-B", bounds=bounds,
+                                      options={"maxiter": int(cfg.max_iter)})
+        if np.isfinite(res.fun) and (best is None or res.fun < best.fun):
+            best = res
+    if best is None:
+        raise DataError(f"{what}: the marginal likelihood is not finite at any start; degenerate data")
+    if not best.success:
+        warnings.warn(f"{what}: L-BFGS-B did not converge: {best.message}", RuntimeWarning, stacklevel=3)
+    return best.x, bool(best.success), str(best.message), float(best.fun), len(starts)
 
 
 def fit_gp(x: np.ndarray, y: np.ndarray, config: Optional[GPConfig] = None,
@@ -238,24 +289,10 @@ def fit_gp(x: np.ndarray, y: np.ndarray, config: Optional[GPConfig] = None,
     bounds = _bounds(kernel0, cfg)
     lo, hi = np.array(bounds).T
     phi0 = np.clip(np.concatenate([kernel0.theta, [np.log(max(0.1 * np.var(y), 1e-12))]]), lo, hi)
-    best = None
-    n_starts = 0
     if optimize:
-        rng = np.random.default_rng(cfg.seed)
-        starts = [phi0] + [np.clip(phi0 + rng.normal(0, 1.0, phi0.size), lo, hi) for _ in range(int(cfg.restarts))]
-        for start in starts:
-            n_starts += 1
-            res = scipy.optimize.minimize(objective, start, jac=True, method="L-BFGS-B", bounds=bounds,
-                                          options={"maxiter": int(cfg.max_iter)})
-            if np.isfinite(res.fun) and (best is None or res.fun < best.fun):
-                best = res
-        if best is None:
-            raise DataError("fit_gp: the marginal likelihood is not finite at any start; degenerate data")
-        phi, success, message, nll = best.x, bool(best.success), str(best.message), float(best.fun)
-        if not success:
-            warnings.warn(f"fit_gp: L-BFGS-B did not converge: {message}", RuntimeWarning, stacklevel=2)
+        phi, success, message, nll, n_starts = minimise_nll(objective, phi0, bounds, cfg)
     else:
-        phi, success, message = phi0, True, "not optimised"
+        phi, success, message, n_starts = phi0, True, "not optimised", 0
         nll = float(objective(phi0)[0])
     kernel = kernel0.with_theta(phi[:-1])
     model = build_model(kernel, float(np.exp(phi[-1])), x, y, z, cfg.jitter, cfg.output_component)
