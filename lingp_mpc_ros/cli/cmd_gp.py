@@ -15,34 +15,26 @@ def _fit(args) -> int:
     cfg = load_gp_config(args.params, overrides=overrides)
     samples = samples_from_files(args.data, load_flightdata_params(args.params))
     res = fit_force_model(samples, cfg)
-    path = res.model.save(args.out)
-    print(json.dumps({"out": str(path), "samples": len(samples), "success": res.success, "nll": res.nll,
-                      "num_inducing": int(res.model.support_m.shape[0]),
-                      "noise_std_n": float(res.model.noise_variance_n2) ** 0.5}))
+    path = res.swarm.save(args.out)
+    print(json.dumps({"out": str(path), "samples": len(samples), **res.report()}))
     return 0 if res.success else 1
 
 
 def _predict(args) -> int:
     import numpy as np
 
-    from lingp_mpc_ros.errors import DataError
-    from lingp_mpc_ros.gp.model import GPModel
+    from lingp_mpc_ros.gp.points import read_points
+    from lingp_mpc_ros.gp.swarm_model import SwarmForceModel
 
-    model = GPModel.load(args.model)
-    try:
-        with open(args.points, "r", encoding="utf-8") as stream:
-            header = [h.strip() for h in stream.readline().strip().split(",")]
-            body = np.loadtxt(stream, delimiter=",", ndmin=2)
-    except (OSError, ValueError) as exc:
-        raise DataError(f"--points {args.points}: cannot read a numeric CSV ({exc})") from None
-    missing = [c for c in ("dx", "dy", "dz") if c not in header]
-    if missing:
-        raise DataError(f"--points {args.points}: missing column(s) {missing}; expected dx,dy,dz in m")
-    d = body[:, [header.index(c) for c in ("dx", "dy", "dz")]] if body.size else np.zeros((0, 3))
-    if d.shape[0] == 0:
-        print("[]")
-        return 0
-    mu, var = model.predict(d)
+    model = SwarmForceModel.load(args.model)
+
+    def type_of(drone_id: str) -> str:
+        from lingp_mpc_ros.vehicles import load_vehicles
+
+        return load_vehicles(args.vehicles).type_name_of(drone_id)
+
+    q = read_points(args.points, type_of)
+    mu, var = model.predict_rows(q.receiver_type, q.neighbour_type, q.d_m, q.mask)
     print(json.dumps([{"mean_n": float(m), "std_n": float(np.sqrt(v))} for m, v in zip(mu, var)]))
     return 0
 
@@ -55,31 +47,36 @@ def _plot(args) -> int:
     import numpy as np
 
     from lingp_mpc_ros.flightdata import load_flightdata_params
-    from lingp_mpc_ros.gp.model import GPModel
-    from lingp_mpc_ros.gp.training import grid_prediction, samples_from_files
+    from lingp_mpc_ros.gp.swarm_model import SwarmForceModel
+    from lingp_mpc_ros.gp.training import component_slots, grid_prediction, samples_from_files
 
-    model = GPModel.load(args.model)
+    swarm = SwarmForceModel.load(args.model)
     lateral = np.linspace(-0.2, 0.2, 81)
     vertical = np.linspace(-0.2, 0.7, 91)
-    mu, _ = grid_prediction(model, lateral, vertical)
-    fig, ax = plt.subplots(figsize=(6, 5))
-    grams = mu / 9.80665e-3
-    mesh = ax.pcolormesh(lateral, vertical, grams, shading="auto", cmap="viridis")
-    fig.colorbar(mesh, ax=ax, label="predicted f_z [g]")
+    slots = {}
     if args.data:
-        s = samples_from_files(args.data, load_flightdata_params(args.params))
-        d = s.pair_d_m
-        near = np.abs(d[:, 1]) < 0.05
-        ax.scatter(np.hypot(d[near, 0], d[near, 1]) * np.sign(d[near, 0]), d[near, 2], s=2, c="w", alpha=0.3,
-                   label="data (|dy| < 5 cm)")
+        slots = component_slots(swarm, samples_from_files(args.data, load_flightdata_params(args.params)))
+    keys = swarm.keys
+    fig, axes = plt.subplots(1, len(keys), figsize=(5.5 * len(keys), 5), squeeze=False)
+    for ax, key in zip(axes[0], keys):
+        model = swarm.components[key]
+        mu, _ = grid_prediction(model, lateral, vertical)
+        mesh = ax.pcolormesh(lateral, vertical, mu / 9.80665e-3, shading="auto", cmap="viridis")
+        fig.colorbar(mesh, ax=ax, label="predicted f_z [g]")
+        d = slots.get(key)
+        if d is not None and d.size:
+            near = np.abs(d[:, 1]) < 0.05
+            ax.scatter(np.hypot(d[near, 0], d[near, 1]) * np.sign(d[near, 0]), d[near, 2], s=2, c="w", alpha=0.3,
+                       label="data (|dy| < 5 cm)")
+        ax.scatter(model.support_m[:, 0], model.support_m[:, 2], marker="x", c="r", s=12, label="support")
         ax.legend(loc="lower right")
-    ax.scatter(model.support_m[:, 0], model.support_m[:, 2], marker="x", c="r", s=12, label="inducing")
-    ax.set_xlabel("horizontal separation d_x [m]")
-    ax.set_ylabel("vertical separation d_z [m] (neighbour above > 0)")
-    ax.set_title("GP interaction force on the lower drone (d_y = 0)")
+        ax.set_xlabel("horizontal separation d_x [m]")
+        ax.set_ylabel("vertical separation d_z [m] (neighbour above > 0)")
+        rows, n_slots = swarm.support.get(key, (0, 0))
+        ax.set_title(f"{key[1]} on {key[0]} (d_y = 0; {rows} rows, {n_slots} slots)")
     fig.tight_layout()
     fig.savefig(args.out, dpi=120)
-    print(json.dumps({"out": args.out}))
+    print(json.dumps({"out": args.out, "panels": [list(k) for k in keys]}))
     return 0
 
 
@@ -95,9 +92,12 @@ def register(subparsers) -> None:
     fit.set_defaults(func=_fit)
     pred = sub.add_parser("predict", help="print [{mean_n, std_n}] of f_z at points")
     pred.add_argument("model")
-    pred.add_argument("--points", required=True, help="CSV with columns dx,dy,dz in m (p_neighbour - p_self)")
+    pred.add_argument("--points", required=True,
+                      help="CSV: dx,dy,dz in m (p_neighbour - p_self, one neighbour of unspecified type), or "
+                           "self,neighbour_1,dx_1,dy_1,dz_1,neighbour_2,... (drone ids; empty = no such neighbour)")
+    pred.add_argument("--vehicles", default="vehicles.yaml", help="vehicle registry for drone ids (default params/vehicles.yaml)")
     pred.set_defaults(func=_predict)
-    plot = sub.add_parser("plot", help="predicted f_z over horizontal and vertical separation")
+    plot = sub.add_parser("plot", help="predicted f_z over horizontal and vertical separation, one panel per type pair")
     plot.add_argument("model")
     plot.add_argument("--out", required=True, help="output image (png)")
     plot.add_argument("--data", nargs="*", default=None, metavar="FILE", help="flight logs to overlay as points")

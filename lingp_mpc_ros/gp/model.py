@@ -140,15 +140,14 @@ class GPModel:
 
     @classmethod
     def load(cls, path) -> "GPModel":
-        path = Path(path)
-        if not path.exists():
-            raise DataError(f"GP model file {path} does not exist")
-        try:
-            with np.load(path, allow_pickle=False) as f:
-                data = {k: f[k] for k in f.files}
-        except (ValueError, OSError) as exc:
-            raise DataError(f"GP model file {path}: not a GP model .npz ({exc})") from None
-        return cls.from_dict(data)
+        """Read a pair model, or a swarm model file (:mod:`.swarm_model`) that has exactly one component."""
+        from lingp_mpc_ros.gp.swarm_model import SwarmForceModel
+
+        swarm = SwarmForceModel.load(path)
+        if len(swarm.components) != 1:
+            raise DataError(f"GP model file {path}: a swarm model with {len(swarm.components)} components "
+                            f"{sorted(swarm.components)}; expected one (load it with SwarmForceModel.load)")
+        return next(iter(swarm.components.values()))
 
 
 class FastPredictor:

@@ -9,7 +9,9 @@ import numpy as np
 from lingp_mpc_ros.errors import DataError
 from lingp_mpc_ros.flightdata import FlightData, FlightDataParams, InteractionSamples, interaction_samples, load_flight
 from lingp_mpc_ros.gp.config import GPConfig
-from lingp_mpc_ros.gp.regression import FitResult, fit_gp
+from lingp_mpc_ros.gp.set_kernel import ANY_TYPE, set_data
+from lingp_mpc_ros.gp.set_regression import SwarmFitResult, fit_set_gp
+from lingp_mpc_ros.gp.swarm_model import SwarmForceModel
 
 
 def samples_from_files(paths: Sequence[str], params: Optional[FlightDataParams] = None) -> InteractionSamples:
@@ -23,17 +25,46 @@ def samples_from_files(paths: Sequence[str], params: Optional[FlightDataParams] 
     return interaction_samples(flights, params)
 
 
-def fit_force_model(samples: InteractionSamples, config: Optional[GPConfig] = None) -> FitResult:
-    """Fit the pairwise force model phi(d) on the learned component (K = 1 neighbour per row).
+def fit_force_model(samples: InteractionSamples, config: Optional[GPConfig] = None,
+                    typed: bool = True) -> SwarmFitResult:
+    """Fit the force model f = sum over neighbours of g_(self type, neighbour type)(d) for any K.
 
-    Rows with several neighbours need a sum-of-pairs likelihood, which is not implemented:
-    such samples are rejected rather than fitted wrongly.
+    Parameters
+    ----------
+    samples
+        Interaction samples; rows may have 0..K neighbours (padding slots: NaN offsets, or
+        ``mask`` false where the samples carry one). Samples with ``self_type`` /
+        ``neighbour_type`` get one component per type pair that occurs, others one ``("*", "*")``.
+    typed
+        False pools every pair into the ``("*", "*")`` component (one shared GP).
+
+    Returns
+    -------
+    SwarmFitResult
+        ``.swarm`` the model, ``.model`` its component when there is only one (a pair flight).
     """
     cfg = config or GPConfig()
-    if samples.d_m.shape[1] != 1:
-        raise DataError(f"fit_force_model: samples have K={samples.d_m.shape[1]} neighbours per row; "
-                        "fitting is implemented for two-drone flights (K=1)")
-    return fit_gp(samples.pair_d_m, samples.f_a_n[:, cfg.output_component], cfg)
+    d_m, mask, receiver, source = _slots(samples, typed)
+    return fit_set_gp(d_m, mask, samples.f_a_n[:, cfg.output_component], receiver, source, cfg)
+
+
+def _slots(samples: InteractionSamples, typed: bool = True):
+    """(d_m, mask, receiver types, neighbour types) of samples with or without type columns ("*")."""
+    d_m = np.asarray(samples.d_m, dtype=float)
+    mask = getattr(samples, "mask", None)
+    mask = np.all(np.isfinite(d_m), axis=2) if mask is None else np.asarray(mask, dtype=bool)
+    receiver = getattr(samples, "self_type", None) if typed else None
+    source = getattr(samples, "neighbour_type", None) if typed else None
+    receiver = np.full(d_m.shape[0], ANY_TYPE, dtype=object) if receiver is None else np.asarray(receiver, dtype=object)
+    source = np.full(mask.shape, ANY_TYPE, dtype=object) if source is None else np.asarray(source, dtype=object)
+    return d_m, mask, receiver, source
+
+
+def component_slots(swarm: SwarmForceModel, samples: InteractionSamples) -> dict:
+    """Component key -> (P, 3) neighbour offsets (m) of ``samples`` that this component of ``swarm`` models."""
+    d_m, mask, receiver, source = _slots(samples)
+    data = set_data(d_m, mask, *swarm.resolve_slots(receiver, source, mask), keys=swarm.keys)
+    return dict(zip(data.keys, data.x_m))
 
 
 def grid_prediction(model, lateral_m: np.ndarray, vertical_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
