@@ -6,6 +6,10 @@
       savgol_window_s: 0.09          # Savitzky-Golay derivative window where no trusted acceleration
       savgol_polyorder: 2
       acceleration_source: auto      # auto | logged | savgol
+      # Neighbours farther than this (|p_j - p_i|) get no slot in a sample row. 1.0 m: the downwash
+      # measured in the shared flights reaches 0.6 m above, and no pair in them is farther than
+      # 0.97 m apart, so no real row loses a neighbour; the same radius as fly.yaml's linearizer.
+      interaction_radius_m: 1.0
       neural_swarm_mass_kg: 0.032
       # per-motor grams: c00 + c10 u + c01 v + c20 u^2 + c11 u v, u = pwm/65536, v = vbat/4.2 (defaultcf.txt)
       neural_swarm_thrust_poly_g: [11.093358483549203, -39.08104165843915, -9.525647087583181, 20.573302305476638, 38.42885066644033]

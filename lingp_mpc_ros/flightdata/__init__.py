@@ -23,6 +23,7 @@ from lingp_mpc_ros.flightdata.residuals import RegionMedian, binned_residual_med
 from lingp_mpc_ros.flightdata.samples import (
     ForceSamples,
     InteractionSamples,
+    concatenate_samples,
     force_samples,
     interaction_samples,
 )
@@ -37,6 +38,7 @@ __all__ = [
     "PwmBatteryPolynomial",
     "RegionMedian",
     "binned_residual_medians",
+    "concatenate_samples",
     "detect_csv_schema",
     "first_order_lag",
     "force_samples",

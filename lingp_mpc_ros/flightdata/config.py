@@ -27,6 +27,8 @@ class FlightDataParams:
     acceleration_source
         ``"auto"`` (logged acceleration where the source has a trusted one, else
         Savitzky-Golay), ``"logged"`` (require it) or ``"savgol"`` (always differentiate).
+    interaction_radius_m
+        A neighbour farther than this (m, Euclidean ``|p_j - p_i|``) is left out of a sample row.
     neural_swarm_mass_kg, neural_swarm_thrust_poly_g, neural_swarm_vbat_ref_v, neural_swarm_motor_lag_s
         Neural-Swarm drones: 32 g; per-motor polynomial (c00, c10, c01, c20, c11) in grams from
         ``defaultcf.txt``; the first-order motor lag time constant (0 = off; the authors'
@@ -46,6 +48,7 @@ class FlightDataParams:
     savgol_window_s: float = 0.09
     savgol_polyorder: int = 2
     acceleration_source: str = "auto"
+    interaction_radius_m: float = 1.0
     neural_swarm_mass_kg: float = 0.032
     neural_swarm_thrust_poly_g: tuple = _NS_POLY
     neural_swarm_vbat_ref_v: float = 4.2
@@ -60,7 +63,7 @@ class FlightDataParams:
         if self.acceleration_source not in ("auto", "logged", "savgol"):
             raise ParameterError(f"flight_data.acceleration_source: got {self.acceleration_source!r}, "
                                  "expected 'auto', 'logged' or 'savgol'")
-        for name in ("max_gap_s", "savgol_window_s", "neural_swarm_mass_kg", "nanobench_mass_kg",
+        for name in ("max_gap_s", "savgol_window_s", "interaction_radius_m", "neural_swarm_mass_kg", "nanobench_mass_kg",
                      "imrclab_mass_kg", "imrclab_kf_n_per_rad2ps2", "neural_swarm_vbat_ref_v"):
             if not float(getattr(self, name)) > 0:
                 raise ParameterError(f"flight_data.{name}: got {getattr(self, name)}, expected > 0")

@@ -39,7 +39,7 @@ def region_masks(d_m: np.ndarray, max_above_m: float = 0.6) -> dict[str, np.ndar
         raise DataError(f"region_masks: d_m expected (N, 3) or (N, K, 3), got {np.shape(d_m)}")
     lateral = np.hypot(d[..., 0], d[..., 1])
     above = (d[..., 2] > 0) & (d[..., 2] < max_above_m)
-    lateral = np.where(above, lateral, np.inf).min(axis=1)
+    lateral = np.where(above, lateral, np.inf).min(axis=1, initial=np.inf)  # K = 0: no slot is above
     below = lateral < 0.05
     ring = (lateral >= 0.05) & (lateral < 0.10)
     return {"below_5cm": below, "lateral_5_10cm": ring, "elsewhere": ~(below | ring)}

@@ -48,41 +48,123 @@ class ForceSamples:
     method: str
 
 
+#: Type and name of a neighbour slot without a neighbour (padding), and of a drone whose type is not known.
+PADDING = ""
+ANY = "*"
+
+
+def _object_column(value, shape: tuple[int, ...], fill: str, name: str) -> np.ndarray:
+    if value is None:
+        return np.full(shape, fill, dtype=object)
+    arr = np.asarray(value, dtype=object)
+    if arr.shape != shape:
+        raise DataError(f"InteractionSamples.{name}: expected shape {shape}, got {arr.shape}")
+    return arr
+
+
 @dataclasses.dataclass(frozen=True)
 class InteractionSamples:
     """Inputs ``d = p_neighbour - p_self`` and targets ``f_a`` of self, stacked over selves.
 
+    Every attribute is row-aligned (N rows). Rows have 0..K neighbours within the
+    interaction radius; a row with fewer than K is padded with NaN in ``d_m`` and ``""``
+    in ``neighbour_name`` and ``neighbour_type`` (:attr:`mask`: the real slots).
+
     Attributes
     ----------
     d_m
-        (N, K, 3) relative positions of the K neighbours in m, world frame. The force model
-        is ``f_a = sum_k phi(d_m[:, k])``: the order of the K is irrelevant.
+        (N, K, 3) relative positions of the neighbours in m, world frame, NaN = padding. The
+        force model is ``f_a = sum_k phi(d_m[:, k])`` over real slots: their order is irrelevant
+        (real slots come first, in the order of the neighbours' names).
     f_a_n
         (N, 3) residual force on self in N, world frame.
     t_s
-        (N,) time of each row in s.
+        (N,) time of each row in s (on its flight's own time axis).
     self_name
-        (N,) name of the drone the row is about.
+        (N,) drone id the row is about.
+    neighbour_name
+        (N, K) drone id of each slot (``""`` = padding).
+    self_type, neighbour_type
+        (N,) and (N, K) vehicle type names of ``params/vehicles.yaml`` (``""`` = padding,
+        ``"*"`` = not known, e.g. samples built by a caller that has no types).
+    flight
+        (N,) label of the flight the row comes from (for held-out splits by flight).
     """
 
     d_m: np.ndarray
     f_a_n: np.ndarray
     t_s: np.ndarray
     self_name: np.ndarray
+    neighbour_name: Optional[np.ndarray] = None
+    self_type: Optional[np.ndarray] = None
+    neighbour_type: Optional[np.ndarray] = None
+    flight: Optional[np.ndarray] = None
+
+    def __post_init__(self) -> None:
+        d = np.asarray(self.d_m, dtype=float)
+        if d.ndim != 3 or d.shape[2] != 3:
+            raise DataError(f"InteractionSamples.d_m: expected shape (N, K, 3), got {d.shape}")
+        n, k = d.shape[:2]
+        for name, tail in (("f_a_n", (3,)), ("t_s", ()), ("self_name", ())):
+            if np.shape(getattr(self, name)) != (n, *tail):
+                raise DataError(f"InteractionSamples.{name}: expected shape {(n, *tail)}, got {np.shape(getattr(self, name))}")
+        real = np.all(np.isfinite(d), axis=2)
+        slot_fill = np.where(real, ANY, PADDING).astype(object)
+        object.__setattr__(self, "d_m", d)
+        object.__setattr__(self, "neighbour_name",
+                           slot_fill if self.neighbour_name is None else _object_column(self.neighbour_name, (n, k), "", "neighbour_name"))
+        object.__setattr__(self, "neighbour_type",
+                           slot_fill.copy() if self.neighbour_type is None else _object_column(self.neighbour_type, (n, k), "", "neighbour_type"))
+        object.__setattr__(self, "self_type", _object_column(self.self_type, (n,), ANY, "self_type"))
+        object.__setattr__(self, "flight", _object_column(self.flight, (n,), "", "flight"))
+        named = self.neighbour_name != PADDING
+        if not np.array_equal(named, real):
+            row = int(np.flatnonzero(np.any(named != real, axis=1))[0])
+            raise DataError(f"InteractionSamples row {row}: neighbour_name {list(self.neighbour_name[row])} does not "
+                            f"match the finite slots of d_m {d[row].tolist()} (padding is NaN and \"\")")
 
     def __len__(self) -> int:
         return int(self.t_s.shape[0])
 
     @property
+    def mask(self) -> np.ndarray:
+        """(N, K) bool: the slot holds a real neighbour (not padding)."""
+        return self.neighbour_name != PADDING
+
+    @property
     def pair_d_m(self) -> np.ndarray:
-        """(N, 3) relative position for a two-drone flight (K = 1)."""
+        """(N, 3) relative position for a two-drone flight (K = 1, every row with its neighbour)."""
         if self.d_m.shape[1] != 1:
             raise DataError(f"pair_d_m: samples have K={self.d_m.shape[1]} neighbours, expected 1")
+        if not np.all(self.mask):
+            raise DataError(f"pair_d_m: {int((~self.mask).sum())} rows have no neighbour within the interaction "
+                            "radius; select the rows with one first (samples.select(samples.mask[:, 0]))")
         return self.d_m[:, 0, :]
 
     def select(self, mask: np.ndarray) -> "InteractionSamples":
-        """Rows where ``mask`` is true (boolean (N,) or index array)."""
-        return InteractionSamples(self.d_m[mask], self.f_a_n[mask], self.t_s[mask], self.self_name[mask])
+        """Rows where ``mask`` is true (boolean (N,) or index array); K is kept."""
+        return InteractionSamples(self.d_m[mask], self.f_a_n[mask], self.t_s[mask], self.self_name[mask],
+                                  self.neighbour_name[mask], self.self_type[mask], self.neighbour_type[mask],
+                                  self.flight[mask])
+
+
+def concatenate_samples(parts: Sequence[InteractionSamples]) -> InteractionSamples:
+    """Stack sample sets row-wise, padding each to the largest K among them."""
+    if not parts:
+        raise DataError("concatenate_samples: no sample sets given")
+    k = max(p.d_m.shape[1] for p in parts)
+
+    def pad(arr: np.ndarray, fill) -> np.ndarray:
+        width = [(0, 0), (0, k - arr.shape[1])] + [(0, 0)] * (arr.ndim - 2)
+        return np.pad(arr, width, constant_values=fill)
+
+    return InteractionSamples(
+        np.concatenate([pad(p.d_m, np.nan) for p in parts]), np.concatenate([p.f_a_n for p in parts]),
+        np.concatenate([p.t_s for p in parts]), np.concatenate([p.self_name for p in parts]),
+        np.concatenate([pad(p.neighbour_name, PADDING) for p in parts]),
+        np.concatenate([p.self_type for p in parts]),
+        np.concatenate([pad(p.neighbour_type, PADDING) for p in parts]),
+        np.concatenate([p.flight for p in parts]))
 
 
 def segments(t_s: np.ndarray, max_gap_s: float) -> list[slice]:
@@ -156,46 +238,86 @@ def _interp_position(t_query: np.ndarray, t_s: np.ndarray, position_m: np.ndarra
     return pos, valid
 
 
+def time_spans(flights: Sequence[FlightData]) -> str:
+    """``"cf50 [0.00, 64.01] s, cf51 [...]"``: the time span of each drone, for error messages."""
+    return ", ".join(f"{f.name} [{f.t_s[0]:.2f}, {f.t_s[-1]:.2f}] s" for f in flights)
+
+
+def _vehicle_type(flight: FlightData, registry) -> str:
+    if flight.vehicle_type:
+        return flight.vehicle_type
+    if registry is None:
+        from lingp_mpc_ros.vehicles import load_vehicles
+
+        registry = load_vehicles()
+    return registry.type_name_of(flight.name)
+
+
 def interaction_samples(flights: Sequence[FlightData], params: Optional[FlightDataParams] = None,
-                        selves: Optional[Sequence[str]] = None) -> InteractionSamples:
+                        registry=None, selves: Optional[Sequence[str]] = None,
+                        flight_label: str = "") -> InteractionSamples:
     """Interaction samples of a multi-drone flight: every drone is "self" in turn.
 
     Which drone is lower follows from the data (the sign of ``d_z``), not from the order of
-    ``flights``: each drone contributes rows with its own force as target.
+    ``flights``: each drone contributes rows with its own force as target; selves and their
+    neighbours are taken in the order of their names, so permuting ``flights`` changes nothing.
+    A neighbour farther than ``params.interaction_radius_m`` (Euclidean, m) is left out of the
+    row (padding); a row is kept only where every other drone's position is known.
 
     Parameters
     ----------
     flights
         Two or more drones of the same flight, on a shared time axis.
+    registry
+        :class:`~lingp_mpc_ros.vehicles.VehicleRegistry` for drones whose ``vehicle_type`` is
+        empty (default: ``params/vehicles.yaml``); an id it lacks raises
+        :class:`~lingp_mpc_ros.vehicles.UnknownVehicleError`.
     selves
         Restrict the targets to these drone names (default: all).
+    flight_label
+        Written to every row's ``flight``.
     """
     params = params or FlightDataParams()
     if len(flights) < 2:
         raise DataError(f"interaction_samples: expected at least 2 drones of one flight, got {len(flights)}")
     names = [f.name for f in flights]
     if len(set(names)) != len(names):
-        raise DataError(f"interaction_samples: drone names must be unique, got {names}")
-    d_all, f_all, t_all, n_all = [], [], [], []
-    for i, me in enumerate(flights):
+        raise DataError(f"interaction_samples: drone names must be unique within a flight, got {names}")
+    ordered = sorted(flights, key=lambda f: f.name)
+    kinds = {f.name: _vehicle_type(f, registry) for f in ordered}
+    parts = []
+    for me in ordered:
         if selves is not None and me.name not in selves:
             continue
         fs = force_samples(me, params)
+        others = [f for f in ordered if f.name != me.name]
         ok = np.ones(fs.t_s.shape[0], dtype=bool)
         rel = []
-        for j, other in enumerate(flights):
-            if j == i:
-                continue
+        for other in others:
             pos, valid = _interp_position(fs.t_s, other.t_s, other.position_m, params.max_gap_s)
             rel.append(pos - fs.position_m)
             ok &= valid
         if not np.any(ok):
             continue
-        d_all.append(np.stack(rel, axis=1)[ok])
-        f_all.append(fs.f_a_n[ok])
-        t_all.append(fs.t_s[ok])
-        n_all.append(np.full(int(ok.sum()), me.name, dtype=object))
-    if not d_all:
-        raise DataError(f"interaction_samples: drones {names} have no overlapping time (max_gap_s={params.max_gap_s})")
-    return InteractionSamples(np.concatenate(d_all), np.concatenate(f_all), np.concatenate(t_all),
-                              np.concatenate(n_all))
+        d = np.stack(rel, axis=1)[ok]
+        near = np.linalg.norm(d, axis=2) <= params.interaction_radius_m
+        # Real slots first, in name order: a stable sort of "not near" keeps the name order.
+        order = np.argsort(~near, axis=1, kind="stable")
+        near = np.take_along_axis(near, order, axis=1)
+        d = np.where(near[:, :, None], np.take_along_axis(d, order[:, :, None], axis=1), np.nan)
+        other_names = np.array([o.name for o in others], dtype=object)[order]
+        other_types = np.array([kinds[o.name] for o in others], dtype=object)[order]
+        rows = int(ok.sum())
+        parts.append(InteractionSamples(
+            d, fs.f_a_n[ok], fs.t_s[ok], np.full(rows, me.name, dtype=object),
+            np.where(near, other_names, PADDING), np.full(rows, kinds[me.name], dtype=object),
+            np.where(near, other_types, PADDING), np.full(rows, flight_label, dtype=object)))
+    if not parts:
+        raise DataError(f"interaction_samples: drones {time_spans(ordered)} have no overlapping time "
+                        f"(max_gap_s={params.max_gap_s})")
+    samples = concatenate_samples(parts)
+    # K is the largest number of neighbours any row has: drop slots that are padding in every row.
+    k = int(samples.mask.sum(axis=1).max()) if len(samples) else 0
+    return InteractionSamples(samples.d_m[:, :k], samples.f_a_n, samples.t_s, samples.self_name,
+                              samples.neighbour_name[:, :k], samples.self_type, samples.neighbour_type[:, :k],
+                              samples.flight)

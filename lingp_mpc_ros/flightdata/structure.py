@@ -59,6 +59,9 @@ class FlightData:
         (N,) battery voltage in V, or ``None``.
     source
         Which importer built it (``"neural_swarm"``, ``"nanobench"``, ``"imrclab"``, ``"mcap"``, ...).
+    vehicle_type
+        Vehicle type name in ``params/vehicles.yaml`` (``""``: not known; the samples then
+        look the drone id up in the registry).
     """
 
     name: str
@@ -73,6 +76,7 @@ class FlightData:
     rpm: Optional[np.ndarray] = None
     vbat_v: Optional[np.ndarray] = None
     source: str = "unknown"
+    vehicle_type: str = ""
 
     def __post_init__(self) -> None:
         t = _as_array("t_s", self.t_s, (), None)
@@ -109,7 +113,7 @@ class FlightData:
     @classmethod
     def from_rotor_speeds(cls, name: str, t_s, position_m, quaternion_xyzw, velocity_mps,
                           rotor_speed_sq_rad2ps2, kf_n_per_rad2ps2: float, mass_kg: float,
-                          source: str = "mcap", acceleration_mps2=None) -> "FlightData":
+                          source: str = "mcap", acceleration_mps2=None, vehicle_type: str = "") -> "FlightData":
         """Build from commanded squared rotor speeds (the project's own MCAP logs).
 
         Parameters
@@ -127,7 +131,8 @@ class FlightData:
         rotor = kf_n_per_rad2ps2 * omega_sq
         return cls(name=name, t_s=t_s, position_m=position_m, quaternion_xyzw=quaternion_xyzw,
                    velocity_mps=velocity_mps, mass_kg=mass_kg, thrust_n=rotor.sum(axis=1),
-                   rotor_thrust_n=rotor, acceleration_mps2=acceleration_mps2, source=source)
+                   rotor_thrust_n=rotor, acceleration_mps2=acceleration_mps2, source=source,
+                   vehicle_type=vehicle_type)
 
     def select(self, mask: np.ndarray) -> "FlightData":
         """Return the rows where ``mask`` is true (boolean (N,) or an index array)."""

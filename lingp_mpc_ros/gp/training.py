@@ -33,7 +33,9 @@ def fit_force_model(samples: InteractionSamples, config: Optional[GPConfig] = No
     if samples.d_m.shape[1] != 1:
         raise DataError(f"fit_force_model: samples have K={samples.d_m.shape[1]} neighbours per row; "
                         "fitting is implemented for two-drone flights (K=1)")
-    return fit_gp(samples.pair_d_m, samples.f_a_n[:, cfg.output_component], cfg)
+    # Rows whose neighbour is outside the interaction radius have no input for phi(d).
+    paired = samples.select(samples.mask[:, 0])
+    return fit_gp(paired.pair_d_m, paired.f_a_n[:, cfg.output_component], cfg)
 
 
 def grid_prediction(model, lateral_m: np.ndarray, vertical_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

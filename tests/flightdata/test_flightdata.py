@@ -37,7 +37,8 @@ def _synthetic_flight(name, t_s, pos_fn, vel_fn, acc_fn, f_a_fn, mass_kg=0.03, r
     f_a_true = mass_kg * (acc + np.array([0, 0, G])) - body_z * thrust[:, None]
     fd = FlightData(name=name, t_s=t_s, position_m=pos_fn(t_s), quaternion_xyzw=quat, velocity_mps=vel_fn(t_s),
                     mass_kg=mass_kg, thrust_n=thrust,
-                    acceleration_mps2=(acc + np.array([0, 0, G])) if logged else None, source="synthetic")
+                    acceleration_mps2=(acc + np.array([0, 0, G])) if logged else None, source="synthetic",
+                    vehicle_type="cf2x")
     return fd, f_a_true
 
 
