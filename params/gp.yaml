@@ -10,16 +10,10 @@
       # measured in the shared flights reaches 0.6 m above, and no pair in them is farther than
       # 0.97 m apart, so no real row loses a neighbour; the same radius as fly.yaml's linearizer.
       interaction_radius_m: 1.0
-      neural_swarm_mass_kg: 0.032
-      # per-motor grams: c00 + c10 u + c01 v + c20 u^2 + c11 u v, u = pwm/65536, v = vbat/4.2 (defaultcf.txt)
-      neural_swarm_thrust_poly_g: [11.093358483549203, -39.08104165843915, -9.525647087583181, 20.573302305476638, 38.42885066644033]
-      neural_swarm_vbat_ref_v: 4.2
+      # Mass and thrust model of each logged drone: its type in params/vehicles.yaml.
+      neural_swarm_vbat_ref_v: 4.2   # v = vbat / this in the PWM + battery polynomials
       neural_swarm_motor_lag_s: 0.0  # 0.0574 reproduces the authors' 0.84/0.16 lag; off matches their published medians
-      nanobench_mass_kg: 0.027
-      nanobench_thrust_poly_g: [11.093358483549203, -39.08104165843915, -9.525647087583181, 20.573302305476638, 38.42885066644033]
-      nanobench_hover_calibrate: true
-      imrclab_mass_kg: 0.0347
-      imrclab_kf_n_per_rad2ps2: 2.0e-8
+      nanobench_hover_calibrate: true  # scale the polynomial per flight to m g at hover (no published model)
     gp:
       kernel: rational_quadratic     # the paper's choice; 'squared_exponential' or 'a+b' sums also work
       method: sparse                 # sparse (DTC) | exact

@@ -1,20 +1,14 @@
 # Linear MPC with LinGP (issue 5). Units: SI; rotor speed in rad/s.
-# The "model" block is the controller's BELIEF about the vehicle (cf2x defaults,
-# docs/CONVENTIONS.md); the simulator's truth lives in its own file.
+# The "model" block is the controller's BELIEF about the vehicle (a type of params/vehicles.yaml,
+# cf2x by default); the simulator's truth lives in its own file.
 /mpc_controller:
   ros__parameters:
     # control_period_s: 1 / control_rate_hz of params/timing.yaml
     horizon: 20                   # prediction steps N
     backend: admm                 # admm | osqp: the QP solver of every LinMPC (nodes, lingp fly, lingp table)
     model:
-      mass_kg: 0.027
-      inertia_kgm2: [1.4e-5, 1.4e-5, 2.17e-5]   # body-frame diagonal Ixx, Iyy, Izz
-      kf_n_per_radps2: 2.882e-8                  # thrust per rotor = kf w^2
-      km_nm_per_radps2: 7.241e-10                # yaw reaction torque per rotor = km w^2
-      arm_m: 0.0397                              # centre to rotor axis
-      rotor_speed_min_radps: 0.0
-      rotor_speed_max_radps: 2274.0              # thrust-to-weight 2.25 at kf above
-      gravity_mps2: 9.81
+      vehicle: cf2x               # a type of params/vehicles.yaml: mass, inertia, kf, km, arm, rotor limits
+      gravity_mps2: 9.81          # further keys override single values of the type
     weights:
       # Stage cost on state deviations (SI units of the state).
       q_position: [100.0, 100.0, 200.0]

@@ -9,14 +9,18 @@ import json
 def _fit(args) -> int:
     from lingp_mpc_ros.flightdata import load_flightdata_params
     from lingp_mpc_ros.gp.config import load_gp_config
-    from lingp_mpc_ros.gp.training import fit_force_model, samples_from_files
+    from lingp_mpc_ros.gp.training import fit_force_model, samples_from_files, samples_from_flights
+    from lingp_mpc_ros.vehicles import load_vehicles
 
     overrides = {"num_inducing": args.num_inducing} if args.num_inducing else None
     cfg = load_gp_config(args.params, overrides=overrides)
-    samples = samples_from_files(args.data, load_flightdata_params(args.params))
+    params, registry = load_flightdata_params(args.params), load_vehicles(args.vehicles)
+    samples = (samples_from_files(args.data, params, registry) if args.data
+               else samples_from_flights(args.flight, params, registry))
     res = fit_force_model(samples, cfg)
     path = res.model.save(args.out)
-    print(json.dumps({"out": str(path), "samples": len(samples), "success": res.success, "nll": res.nll,
+    print(json.dumps({"out": str(path), "samples": len(samples), "flights": sorted(set(samples.flight)),
+                      "success": res.success, "nll": res.nll,
                       "num_inducing": int(res.model.support_m.shape[0]),
                       "noise_std_n": float(res.model.noise_variance_n2) ** 0.5}))
     return 0 if res.success else 1
@@ -86,9 +90,14 @@ def _plot(args) -> int:
 def register(subparsers) -> None:
     parser = subparsers.add_parser("gp", help="fit, query and plot the GP interaction-force model")
     sub = parser.add_subparsers(dest="gp_command", required=True)
-    fit = sub.add_parser("fit", help="fit a force model from flight logs (CSV now, MCAP once its reader is registered)")
-    fit.add_argument("--data", nargs="+", required=True, metavar="FILE",
-                     help="flight logs of one multi-drone flight (for a CSV pair pass both files)")
+    fit = sub.add_parser("fit", help="fit a force model from flight logs (CSV or MCAP)")
+    source = fit.add_mutually_exclusive_group(required=True)
+    source.add_argument("--data", nargs="+", metavar="FILE",
+                        help="flight logs of one multi-drone flight (for a CSV pair pass both files)")
+    source.add_argument("--flight", nargs="+", action="append", metavar="FILE",
+                        help="the logs of one flight (CSV: one per drone; an MCAP bag); repeat per flight. "
+                             "Times are aligned within a flight only")
+    fit.add_argument("--vehicles", default="vehicles.yaml", help="vehicle registry (default params/vehicles.yaml)")
     fit.add_argument("--out", required=True, help="output model .npz")
     fit.add_argument("--params", default="gp.yaml", help="params file (default params/gp.yaml)")
     fit.add_argument("--num-inducing", type=int, default=None, help="override gp.num_inducing")

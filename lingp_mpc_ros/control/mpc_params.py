@@ -10,6 +10,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from lingp_mpc_ros.errors import ParameterError
+from lingp_mpc_ros.model.quad_params import VEHICLE_KEYS as QUAD_VEHICLE_KEYS
 from lingp_mpc_ros.model.quad_params import QuadrotorParams, quadrotor_params_from_mapping
 from lingp_mpc_ros.params import build_dataclass, build_nested_dataclass, node_params
 from lingp_mpc_ros.timing import load_timing
@@ -163,6 +164,8 @@ _NESTED = {
 
 #: Keys of params/mpc.yaml that derive from params/timing.yaml.
 TIMING_KEYS = {"control_period_s": "control_period_s"}
+#: Keys of the belief that come from its vehicle type in params/vehicles.yaml (``model.vehicle``).
+VEHICLE_KEYS = {f"model.{key}": source for key, source in QUAD_VEHICLE_KEYS.items()}
 
 
 def mpc_params_from_mapping(values: Mapping[str, Any], where: str) -> MpcParams:

@@ -6,8 +6,9 @@ the commanded rotor speed passed through the estimator's believed first-order la
 (:func:`commanded_rotor_sq_at`), times the controller's believed kf: no simulator truth
 is read. Drones without motor commands (e.g. flown by the onboard PID) are skipped.
 
-Beliefs come from the parameter files: mass and kf from ``params/mpc.yaml`` (``model``),
-the lag from ``params/fly.yaml`` (``estimator.motor_tau_s``).
+Beliefs come from the parameter files: mass and kf from ``params/mpc.yaml`` (``model``: a
+vehicle type of params/vehicles.yaml, which also types every drone of the bag), the lag from
+``params/fly.yaml`` (``estimator.motor_tau_s``).
 """
 
 from __future__ import annotations
@@ -21,7 +22,9 @@ from lingp_mpc_ros.errors import DataError
 from lingp_mpc_ros.flightdata.config import FlightDataParams
 from lingp_mpc_ros.flightdata.structure import FlightData
 from lingp_mpc_ros.flightdata.thrust_models import first_order_lag
+from lingp_mpc_ros.model.quad_params import quadrotor_params_for, quadrotor_params_from_mapping
 from lingp_mpc_ros.params import node_params
+from lingp_mpc_ros.vehicles import VehicleRegistry, load_vehicles
 
 
 def commanded_rotor_sq_at(t_s: np.ndarray, cmd_t_s: np.ndarray, cmd_u_sq: np.ndarray,
@@ -63,13 +66,14 @@ def commanded_rotor_sq_at(t_s: np.ndarray, cmd_t_s: np.ndarray, cmd_u_sq: np.nda
     return out, valid
 
 
-def _beliefs() -> tuple[float, float, float]:
-    model = node_params("mpc.yaml", "mpc_controller").get("model", {}) or {}
+def _beliefs(registry: VehicleRegistry) -> tuple[float, float, float, str]:
+    """Believed mass (kg), kf (N/(rad/s)^2), motor lag (s) and vehicle type name of the bag's drones."""
+    model = dict(node_params("mpc.yaml", "mpc_controller").get("model", {}) or {})
+    vehicle = str(model.pop("vehicle", ""))
+    belief = (quadrotor_params_for(registry.vehicle(vehicle), model, where="mpc.yaml:/mpc_controller/model")
+              if vehicle else quadrotor_params_from_mapping(model, "mpc.yaml:/mpc_controller/model"))
     est = node_params("fly.yaml", "fly").get("estimator", {}) or {}
-    try:
-        return float(model["mass_kg"]), float(model["kf_n_per_radps2"]), float(est.get("motor_tau_s", 0.0))
-    except KeyError as exc:
-        raise DataError(f"params/mpc.yaml model block lacks {exc.args[0]!r}, needed to read MCAP thrust") from None
+    return belief.mass_kg, belief.kf_n_per_radps2, float(est.get("motor_tau_s", 0.0)), vehicle
 
 
 def _topics(path) -> list[str]:
@@ -79,8 +83,9 @@ def _topics(path) -> list[str]:
     return [t for t in bag_info(path).topics if len(t.strip("/").split("/")) == 2]
 
 
-def flights_from_mcap(path, mass_kg: float, kf_n_per_radps2: float, motor_tau_s: float) -> list[FlightData]:
-    """One :class:`FlightData` per drone that has both odometry and motor commands."""
+def flights_from_mcap(path, mass_kg: float, kf_n_per_radps2: float, motor_tau_s: float,
+                      vehicle_type: str = "") -> list[FlightData]:
+    """One :class:`FlightData` per drone that has both odometry and motor commands (all of ``vehicle_type``)."""
     from lingp_mpc_ros.bag.reader import decode_messages, read_messages
     from lingp_mpc_ros.interfaces.command_msgs import motor_command_from_msg
     from lingp_mpc_ros.interfaces.state_msgs import odometry_from_msg
@@ -112,16 +117,17 @@ def flights_from_mcap(path, mass_kg: float, kf_n_per_radps2: float, motor_tau_s:
         sel = np.flatnonzero(valid)
         flights.append(FlightData.from_rotor_speeds(
             drone, t[sel], np.vstack([rows[i][1] for i in sel]), np.vstack([rows[i][2] for i in sel]),
-            np.vstack([rows[i][3] for i in sel]), omega_sq[sel], kf_n_per_radps2, mass_kg, source="mcap"))
+            np.vstack([rows[i][3] for i in sel]), omega_sq[sel], kf_n_per_radps2, mass_kg, source="mcap",
+            vehicle_type=vehicle_type))
     if not flights:
         raise DataError(f"{path}: no drone with both /cfN/odom and /cfN/cmd_motors; topics needed for force samples")
     return flights
 
 
-def load_mcap(path: Path, params: Optional[FlightDataParams] = None) -> list[FlightData]:
+def load_mcap(path: Path, params: Optional[FlightDataParams] = None,
+              registry: Optional[VehicleRegistry] = None) -> list[FlightData]:
     """:func:`lingp_mpc_ros.flightdata.load_flight` reader for ``.mcap`` (beliefs from params/)."""
-    mass_kg, kf, tau = _beliefs()
-    return flights_from_mcap(path, mass_kg, kf, tau)
+    return flights_from_mcap(path, *_beliefs(registry or load_vehicles()))
 
 
 def _register() -> None:

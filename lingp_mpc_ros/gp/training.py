@@ -1,26 +1,97 @@
-"""Flight-log files -> interaction samples -> fitted force model (used by the CLI and the estimator)."""
+"""Flight-log files -> interaction samples -> fitted force model (used by the CLI and the estimator).
+
+A *flight* is the logs of the drones that flew together (CSV: one file per drone; an MCAP bag:
+one flight). Times are aligned within a flight only, so two flights may start at any time and
+reuse drone ids; every sample row carries its flight's label.
+"""
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
 from typing import Optional, Sequence
 
 import numpy as np
 
 from lingp_mpc_ros.errors import DataError
-from lingp_mpc_ros.flightdata import FlightData, FlightDataParams, InteractionSamples, interaction_samples, load_flight
+from lingp_mpc_ros.flightdata import (
+    FlightData,
+    FlightDataParams,
+    InteractionSamples,
+    concatenate_samples,
+    interaction_samples,
+    load_flight,
+)
 from lingp_mpc_ros.gp.config import GPConfig
 from lingp_mpc_ros.gp.regression import FitResult, fit_gp
 
 
-def samples_from_files(paths: Sequence[str], params: Optional[FlightDataParams] = None) -> InteractionSamples:
-    """Load every drone from ``paths`` (CSV: one drone per file; MCAP: several) as one flight."""
+def flight_label(paths: Sequence[str]) -> str:
+    """A flight's name from its files: the stems without drone ids (``dc19_..._cf50_04.csv`` -> ``dc19_..._04``)."""
+    stems = sorted({re.sub(r"_?cf\d+", "", Path(p).stem, flags=re.IGNORECASE) or Path(p).stem for p in paths})
+    return "+".join(stems)
+
+
+def _time_spans(paths: Sequence[str], flights: Sequence[FlightData], owner: Sequence[str]) -> str:
+    return ", ".join(f"{Path(p).name} ({f.name}) [{f.t_s[0]:.2f}, {f.t_s[-1]:.2f}] s" for p, f in zip(owner, flights))
+
+
+def load_one_flight(paths: Sequence[str], params: Optional[FlightDataParams] = None, registry=None,
+                    option: str = "--flight") -> list[FlightData]:
+    """Every drone of one flight, checked: at least two drones, and one time span they all share."""
     flights: list[FlightData] = []
+    owner: list[str] = []
     for p in paths:
-        flights.extend(load_flight(p, params))
+        loaded = load_flight(p, params, registry)
+        flights.extend(loaded)
+        owner.extend([str(p)] * len(loaded))
     if len(flights) < 2:
-        raise DataError(f"--data: need at least two drones of one flight to get interaction samples, got "
-                        f"{len(flights)} from {list(paths)} (for a CSV flight of two drones pass both files)")
-    return interaction_samples(flights, params)
+        raise DataError(f"{option} {' '.join(map(str, paths))}: need at least two drones of one flight to get "
+                        f"interaction samples, got {len(flights)} (for a CSV flight pass one file per drone)")
+    names = [f.name for f in flights]
+    if len(set(names)) != len(names):
+        raise DataError(f"{option} {' '.join(map(str, paths))}: drone ids must be unique within a flight, got "
+                        f"{names} (two flights go in two {option} options)")
+    if max(f.t_s[0] for f in flights) >= min(f.t_s[-1] for f in flights):
+        raise DataError(f"{option}: the drones of this flight do not overlap in time: "
+                        f"{_time_spans(paths, flights, owner)}; expected logs of drones that flew together")
+    return flights
+
+
+def samples_from_flights(flights: Sequence[Sequence[str]], params: Optional[FlightDataParams] = None,
+                         registry=None, option: str = "--flight") -> InteractionSamples:
+    """Interaction samples of several flights, each a list of files, stacked (K padded to the largest).
+
+    Parameters
+    ----------
+    flights
+        One list of files per flight (CSV: one per drone; an MCAP bag holds a whole flight).
+    registry
+        :class:`~lingp_mpc_ros.vehicles.VehicleRegistry` typing the drones (default params/vehicles.yaml).
+    option
+        The command-line option named in error messages.
+    """
+    if not flights:
+        raise DataError(f"{option}: no flight given")
+    seen: dict[str, int] = {}
+    for i, paths in enumerate(flights):
+        for p in paths:
+            key = str(Path(p).resolve())
+            if key in seen:
+                where = f"in flight {i + 1}" if seen[key] == i else f"in flights {seen[key] + 1} and {i + 1}"
+                raise DataError(f"{option}: file {p} is given twice ({where}); expected each log once")
+            seen[key] = i
+    labels = [flight_label(paths) for paths in flights]
+    labels = [lab if labels.count(lab) == 1 else f"{lab}#{i + 1}" for i, lab in enumerate(labels)]
+    parts = [interaction_samples(load_one_flight(paths, params, registry, option), params, registry,
+                                 flight_label=label) for paths, label in zip(flights, labels)]
+    return concatenate_samples(parts)
+
+
+def samples_from_files(paths: Sequence[str], params: Optional[FlightDataParams] = None,
+                       registry=None) -> InteractionSamples:
+    """Load every drone from ``paths`` (CSV: one drone per file; MCAP: several) as one flight."""
+    return samples_from_flights([list(paths)], params, registry, option="--data")
 
 
 def fit_force_model(samples: InteractionSamples, config: Optional[GPConfig] = None) -> FitResult:

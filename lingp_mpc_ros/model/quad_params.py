@@ -1,4 +1,9 @@
-"""Physical parameters of the quadrotor as the controller believes them."""
+"""Physical parameters of the quadrotor as the controller believes them.
+
+The belief starts from a vehicle type of ``params/vehicles.yaml`` (``model: {vehicle: cf2x}``
+in params/mpc.yaml) and may override single keys; :func:`quadrotor_params_for` gives the
+belief of any type, so each drone of a mixed swarm gets its own.
+"""
 
 from __future__ import annotations
 
@@ -11,6 +16,13 @@ import numpy as np
 
 from lingp_mpc_ros.errors import ParameterError
 from lingp_mpc_ros.params import build_dataclass, node_params
+from lingp_mpc_ros.vehicles import VehicleRegistry, VehicleType, load_vehicles
+
+#: Fields of :class:`QuadrotorParams` that come from the vehicle type, not from the belief's file.
+VEHICLE_KEYS = {"mass_kg": "mass_kg", "inertia_kgm2": "inertia_kgm2", "kf_n_per_radps2": "kf_n_per_radps2",
+                "km_nm_per_radps2": "km_nm_per_radps2", "arm_m": "arm_m",
+                "rotor_speed_min_radps": "rotor_speed_min_radps",
+                "rotor_speed_max_radps": "thrust_to_weight"}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -35,13 +47,14 @@ class QuadrotorParams:
         Magnitude of gravity, acting along world -z (m/s^2).
     """
 
+    # Defaults: the cf2x type of params/vehicles.yaml (tests/foundation/test_params_defaults.py).
     mass_kg: float = 0.027
     inertia_kgm2: tuple[float, float, float] = (1.4e-5, 1.4e-5, 2.17e-5)
     kf_n_per_radps2: float = 2.882e-8
     km_nm_per_radps2: float = 7.241e-10
     arm_m: float = 0.0397
     rotor_speed_min_radps: float = 0.0
-    rotor_speed_max_radps: float = 2274.0
+    rotor_speed_max_radps: float = math.sqrt(2.25 * 0.027 * 9.81 / (4.0 * 2.882e-8))  # thrust-to-weight 2.25
     gravity_mps2: float = 9.81
 
     def __post_init__(self) -> None:
@@ -99,9 +112,38 @@ class QuadrotorParams:
         )
 
 
+def quadrotor_params_for(vehicle: "str | VehicleType", overrides: Mapping[str, Any] | None = None,
+                         registry: VehicleRegistry | None = None, where: str = "model") -> QuadrotorParams:
+    """The belief of a vehicle type (a name in ``params/vehicles.yaml`` or a :class:`VehicleType`).
+
+    Parameters
+    ----------
+    vehicle
+        The type; a name is looked up in ``registry`` (default: params/vehicles.yaml).
+    overrides
+        Single :class:`QuadrotorParams` keys that differ from the type (e.g. ``gravity_mps2``,
+        a believed ``mass_kg``); the maximum rotor speed is the type's whatever mass is believed.
+    """
+    if not isinstance(vehicle, VehicleType):
+        vehicle = (registry or load_vehicles()).vehicle(str(vehicle))
+    values = dict(overrides or {})
+    gravity_mps2 = float(values.get("gravity_mps2", QuadrotorParams.gravity_mps2))
+    base = {key: getattr(vehicle, key) for key in VEHICLE_KEYS if key != "rotor_speed_max_radps"}
+    base["rotor_speed_max_radps"] = math.sqrt(
+        vehicle.thrust_to_weight * vehicle.mass_kg * gravity_mps2 / (4.0 * vehicle.kf_n_per_radps2))
+    return build_dataclass(QuadrotorParams, {**base, **values}, where)
+
+
 def quadrotor_params_from_mapping(values: Mapping[str, Any], where: str) -> QuadrotorParams:
-    """Build :class:`QuadrotorParams` from a parameter mapping (e.g. the ``model`` block of params/mpc.yaml)."""
-    return build_dataclass(QuadrotorParams, values, where)
+    """Build :class:`QuadrotorParams` from a parameter mapping (e.g. the ``model`` block of params/mpc.yaml).
+
+    With a ``vehicle`` key the type's values are the base and the other keys override them;
+    without one, the keys are taken as they are (missing ones keep the cf2x defaults).
+    """
+    values = dict(values)
+    if "vehicle" not in values:
+        return build_dataclass(QuadrotorParams, values, where)
+    return quadrotor_params_for(values.pop("vehicle"), values, where=where)
 
 
 def load_quadrotor_params(path: str | os.PathLike = "mpc.yaml", node_name: str = "mpc_controller") -> QuadrotorParams:

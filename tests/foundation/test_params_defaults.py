@@ -9,7 +9,8 @@ class, with every dataclass nested in it, is checked against what the loader rea
 - a field without a default (``Timing``): the class is built only from the file, and the
   loaded value is the file's;
 - every field with a default is written in the file, or derives from ``params/timing.yaml``
-  (the module's ``TIMING_KEYS``): no parameter lives in code alone.
+  (the module's ``TIMING_KEYS``) or from a vehicle type of ``params/vehicles.yaml`` (the
+  module's ``VEHICLE_KEYS``): no parameter lives in code alone.
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ def _modules():
 
 
 def _loaders() -> dict[str, tuple[Any, type, Mapping[str, str]]]:
-    """Class name -> (loader, class, the module's timing-derived keys)."""
+    """Class name -> (loader, class, the module's keys derived from timing.yaml or vehicles.yaml)."""
     found = {}
     for module in _modules():
         for name, fn in vars(module).items():
@@ -51,7 +52,8 @@ def _loaders() -> dict[str, tuple[Any, type, Mapping[str, str]]]:
                 continue  # needs a path: a data importer, not a params loader
             cls = typing.get_type_hints(fn).get("return")
             if inspect.isclass(cls) and dataclasses.is_dataclass(cls) and cls.__dataclass_params__.frozen:
-                found[cls.__name__] = (fn, cls, getattr(module, "TIMING_KEYS", {}))
+                derived = {**getattr(module, "TIMING_KEYS", {}), **getattr(module, "VEHICLE_KEYS", {})}
+                found[cls.__name__] = (fn, cls, derived)
     return found
 
 
