@@ -7,42 +7,8 @@
     ground_plane: true
     on_unknown_drone: raise        # raise | report (report: listed in StepResult.unknown_drones)
 
-    # Vehicle models; a drone picks one with `model:` and may override single keys.
-    models:
-      cf2x:                        # Crazyflie 2.x simulator defaults (docs/CONVENTIONS.md)
-        mass_kg: 0.027
-        arm_m: 0.0397
-        kf_n_per_radps2: 2.882e-8  # 3.16e-10 N/RPM^2
-        km_nm_per_radps2: 7.241e-10
-        inertia_kgm2: [1.4e-5, 1.4e-5, 2.17e-5]
-        prop_radius_m: 0.0231
-        thrust_to_weight: 2.25
-        motor_tau_s: 0.03
-        rotor_speed_min_radps: 0.0
-        body_half_extents_m: [0.046, 0.046, 0.015]
-      cf21_real:                   # stock CF2.1 as flown in neural-swarm (32 g, kf measured ~30 % lower)
-        mass_kg: 0.032
-        arm_m: 0.0397
-        kf_n_per_radps2: 2.0e-8
-        km_nm_per_radps2: 5.0e-10
-        inertia_kgm2: [1.66e-5, 1.66e-5, 2.93e-5]
-        prop_radius_m: 0.0231
-        thrust_to_weight: 1.9
-        motor_tau_s: 0.057         # authors' thrust[k+1] = 0.84 thrust[k] + 0.16 cmd[k] at 100 Hz
-        rotor_speed_min_radps: 0.0
-        body_half_extents_m: [0.046, 0.046, 0.015]
-      cf_heavy:                    # a 67 g vehicle (e.g. CF2.1 with decks and bigger props)
-        mass_kg: 0.067
-        arm_m: 0.046
-        kf_n_per_radps2: 4.5e-8
-        km_nm_per_radps2: 1.1e-9
-        inertia_kgm2: [3.5e-5, 3.5e-5, 6.2e-5]
-        prop_radius_m: 0.0325
-        thrust_to_weight: 2.0
-        motor_tau_s: 0.04
-        rotor_speed_min_radps: 0.0
-        body_half_extents_m: [0.055, 0.055, 0.02]
-
+    # Each drone is a vehicle type of params/vehicles.yaml (`model:`) and may override single
+    # keys of it (mass_kg, kf_n_per_radps2, ...).
     drones:
       cf1:
         model: cf2x

@@ -28,6 +28,7 @@ from typing import Any, Mapping
 
 from lingp_mpc_ros.params import build_dataclass, build_nested_dataclass, node_params
 from lingp_mpc_ros.timing import load_timing
+from lingp_mpc_ros.vehicles import VehicleRegistry, load_vehicles
 
 from sim_bridge.errors import SimConfigError
 
@@ -43,7 +44,7 @@ DRONE_NAME_PATTERN = re.compile(r"^cf[1-9][0-9]*$")
 
 @dataclass(frozen=True)
 class DroneParams:
-    """Physical parameters of one vehicle (defaults: Crazyflie 2.x ``cf2x``, CONVENTIONS.md).
+    """Physical parameters of one vehicle (defaults: the ``cf2x`` type of params/vehicles.yaml).
 
     Attributes
     ----------
@@ -106,12 +107,14 @@ class DroneParams:
 
 @dataclass(frozen=True)
 class DroneSpec:
-    """One drone of the swarm: its name, its parameters and its start pose (world frame)."""
+    """One drone of the swarm: its name, its parameters, its start pose (world frame) and the
+    vehicle type (params/vehicles.yaml) its parameters start from."""
 
     name: str
     params: DroneParams
     start_position_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     start_yaw_rad: float = 0.0
+    vehicle_type: str = "cf2x"
 
 
 @dataclass(frozen=True)
@@ -359,7 +362,7 @@ def deep_merge(base: Mapping[str, Any], overrides: Mapping[str, Any] | None) -> 
     return merged
 
 
-def _build_drones(models: Mapping[str, Any], drones: Mapping[str, Any]) -> tuple[DroneSpec, ...]:
+def _build_drones(registry: VehicleRegistry, drones: Mapping[str, Any]) -> tuple[DroneSpec, ...]:
     if not isinstance(drones, Mapping) or not drones:
         raise SimConfigError(f"sim config: parameter 'drones' = {drones!r}; expected a mapping name -> drone")
     specs = []
@@ -367,29 +370,36 @@ def _build_drones(models: Mapping[str, Any], drones: Mapping[str, Any]) -> tuple
         where = f"drones.{name}"
         entry = dict(entry or {})
         model_name = entry.pop("model", "cf2x")
-        if model_name not in models:
-            raise SimConfigError(f"{where}: parameter 'model' = {model_name!r}; expected one of {sorted(models)}")
+        if model_name not in registry.types:
+            raise SimConfigError(f"{where}: parameter 'model' = {model_name!r}; expected a vehicle type of "
+                                 f"{registry.source}: one of {sorted(registry.types)}")
         start = entry.pop("start_position_m", (0.0, 0.0, 0.0))
         yaw = float(entry.pop("start_yaw_rad", 0.0))
-        # Remaining keys override single model parameters (heterogeneous swarms).
-        merged = deep_merge(models[model_name] or {}, entry)
+        # Remaining keys override single parameters of the type (e.g. a heavier payload).
+        merged = deep_merge(registry.types[model_name].physical(), entry)
         params = build_dataclass(DroneParams, merged, where, SimConfigError)
-        specs.append(DroneSpec(str(name), params, tuple(float(c) for c in start), yaw))
+        specs.append(DroneSpec(str(name), params, tuple(float(c) for c in start), yaw, str(model_name)))
     return tuple(sorted(specs, key=lambda s: int(s.name[2:]) if DRONE_NAME_PATTERN.match(s.name) else 0))
 
 
-def config_from_mapping(values: Mapping[str, Any], where: str = "sim config") -> SimConfig:
-    """Build and validate a :class:`SimConfig` from a ``ros__parameters`` mapping."""
+def config_from_mapping(values: Mapping[str, Any], where: str = "sim config",
+                        registry: VehicleRegistry | None = None) -> SimConfig:
+    """Build and validate a :class:`SimConfig` from a ``ros__parameters`` mapping.
+
+    ``drones.cfN.model`` names a type of ``registry`` (default: params/vehicles.yaml).
+    """
     values = dict(values)
-    models = values.pop("models", {"cf2x": {}})
-    values["drones"] = _build_drones(models, values.get("drones"))
+    if "models" in values:
+        raise SimConfigError(f"{where}: parameter 'models' is no longer read: vehicle types live in "
+                             "params/vehicles.yaml ('types'); drones.cfN.model names one of them")
+    values["drones"] = _build_drones(registry or load_vehicles(), values.get("drones"))
     config = build_nested_dataclass(SimConfig, values, where, error=SimConfigError)
     config.validate()
     return config
 
 
 def load_sim_config(path: str = "sim.yaml", overrides: Mapping[str, Any] | None = None,
-                    node_name: str = NODE_NAME) -> SimConfig:
+                    node_name: str = NODE_NAME, registry: VehicleRegistry | None = None) -> SimConfig:
     """Load ``params/sim.yaml`` (or ``path``) with the rates of ``params/timing.yaml``,
     deep-merge ``overrides`` and validate.
 
@@ -404,6 +414,8 @@ def load_sim_config(path: str = "sim.yaml", overrides: Mapping[str, Any] | None 
         the drones mapping entry by entry.
     node_name
         Section of the file to read.
+    registry
+        The vehicle types ``drones.cfN.model`` names (default: params/vehicles.yaml).
     """
     values = node_params(path, node_name)
     where = f"{path}:/{node_name}"
@@ -411,7 +423,7 @@ def load_sim_config(path: str = "sim.yaml", overrides: Mapping[str, Any] | None 
     if overrides and "drones" in overrides:
         # A drones override lists the whole swarm: it replaces, not merges, the file's drones.
         values["drones"] = {}
-    return config_from_mapping(deep_merge(values, overrides), where=where)
+    return config_from_mapping(deep_merge(values, overrides), where=where, registry=registry)
 
 
 def all_effects_off(overrides: Mapping[str, Any] | None = None) -> dict[str, Any]:

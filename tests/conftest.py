@@ -50,6 +50,14 @@ def sim_yaml() -> dict:
         return yaml.safe_load(stream)["/sim_bridge"]["ros__parameters"]
 
 
+def vehicles_yaml() -> dict:
+    """params/vehicles.yaml's ``ros__parameters`` as the file states them (read with yaml, not through the registry)."""
+    import yaml
+
+    with (REPO_ROOT / "params" / "vehicles.yaml").open(encoding="utf-8") as stream:
+        return yaml.safe_load(stream)["/vehicles"]["ros__parameters"]
+
+
 def run_cli(capsys, argv: list[str]) -> str:
     capsys.readouterr()
     code = main(argv)

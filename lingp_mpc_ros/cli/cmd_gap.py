@@ -22,7 +22,7 @@ def _real_tracking(paths, flights, sim_config_path):
         refs[f.name] = ref
     from sim_bridge.config import all_effects_off, load_sim_config
 
-    drones = {f"cf{i + 1}": {"model": "cf21_real", "mass_kg": f.mass_kg, "motor_tau_s": 0.0,
+    drones = {f"cf{i + 1}": {"model": f.vehicle_type, "mass_kg": f.mass_kg, "motor_tau_s": 0.0,
                              "start_position_m": [float(c) for c in f.position_m[0]]} for i, f in enumerate(flights)}
     config = load_sim_config(sim_config_path, overrides=all_effects_off({"drones": drones}))
     tracks = {f.name: (f.t_s - t0, f.position_m) for f in flights}

@@ -14,7 +14,7 @@ import pytest
 from lingp_mpc_ros.control import load_mpc_params
 from lingp_mpc_ros.errors import DataError
 from lingp_mpc_ros.flightdata import force_samples, load_flight
-from tests.conftest import run_cli, sim_yaml
+from tests.conftest import run_cli, sim_yaml, vehicles_yaml
 
 
 def _fly(capsys, tmp_path, *extra):
@@ -74,7 +74,7 @@ def test_fly_paper_preset_applies_the_gym_formula(capsys, tmp_path):
     d = above - samples.position_m
     sim = sim_yaml()
     c = sim["effects"]["downwash"]["paper"]
-    r_prop = sim["models"][sim["drones"]["cf2"]["model"]]["prop_radius_m"]
+    r_prop = vehicles_yaml()["types"][sim["drones"]["cf2"]["model"]]["prop_radius_m"]
     dz, dxy = d[:, 2], np.hypot(d[:, 0], d[:, 1])
     alpha = c["coeff_1"] * (r_prop / (4.0 * np.maximum(dz, c["dz_min_m"]))) ** 2
     beta = np.maximum(np.abs(c["coeff_2_per_m"] * dz + c["coeff_3_m"]), c["beta_min_m"])

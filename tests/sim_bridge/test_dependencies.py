@@ -10,7 +10,8 @@ from pathlib import Path
 
 import sim_bridge
 
-ALLOWED = {"lingp_mpc_ros.params", "lingp_mpc_ros.errors", "lingp_mpc_ros.rotation", "lingp_mpc_ros.timing"}
+ALLOWED = {"lingp_mpc_ros.params", "lingp_mpc_ros.errors", "lingp_mpc_ros.rotation", "lingp_mpc_ros.timing",
+           "lingp_mpc_ros.vehicles"}
 
 
 def test_sim_bridge_imports_only_generic_helpers():

@@ -136,8 +136,8 @@ def test_heavier_upper_drone_pushes_harder():
 
 
 def test_sim_reports_true_interaction_force(sim_factory):
-    drones = {"cf1": {"model": "cf21_real", "start_position_m": [0.0, 0.0, 1.0]},
-              "cf2": {"model": "cf_heavy", "start_position_m": [0.03, 0.0, 1.4]}}
+    drones = {"cf1": {"model": "cf21_stock", "start_position_m": [0.0, 0.0, 1.0]},
+              "cf2": {"model": "cf21_parrot", "start_position_m": [0.03, 0.0, 1.4]}}
     sim = sim_factory({"effects": {"downwash": {"enabled": True, "preset": "realistic"}}}, drones=drones)
     sim.reset(Scenario(hover_start=True), seed=0)
     cmds = {d.name: np.full(4, d.params.hover_rotor_speed_radps ** 2) for d in sim.config.drones}

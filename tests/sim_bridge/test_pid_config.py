@@ -62,7 +62,7 @@ def test_bad_config_names_the_field(overrides, match):
 
 
 def test_heterogeneous_swarm_from_params():
-    cfg = load_sim_config(overrides={"drones": {"cf1": {"model": "cf21_real"}, "cf2": {"model": "cf_heavy"},
+    cfg = load_sim_config(overrides={"drones": {"cf1": {"model": "cf21_stock"}, "cf2": {"model": "cf21_parrot"},
                                                 "cf10": {"model": "cf2x", "mass_kg": 0.03}}})
     assert cfg.drone_names == ("cf1", "cf2", "cf10")
     assert [d.params.mass_kg for d in cfg.drones] == [0.032, 0.067, 0.03]
