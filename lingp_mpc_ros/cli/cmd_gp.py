@@ -87,6 +87,19 @@ def _plot(args) -> int:
     return 0
 
 
+def _holdout(args) -> int:
+    from lingp_mpc_ros.flightdata import load_flightdata_params
+    from lingp_mpc_ros.gp.config import load_gp_config
+    from lingp_mpc_ros.gp.holdout import holdout_check
+    from lingp_mpc_ros.gp.training import samples_from_flights
+    from lingp_mpc_ros.vehicles import load_vehicles
+
+    samples = samples_from_flights(args.flight, load_flightdata_params(args.params), load_vehicles(args.vehicles))
+    report = holdout_check(samples, load_gp_config(args.params), args.block_s, args.every, args.train_stride)
+    print(json.dumps(report.to_dict()))
+    return 0
+
+
 def register(subparsers) -> None:
     parser = subparsers.add_parser("gp", help="fit, query and plot the GP interaction-force model")
     sub = parser.add_subparsers(dest="gp_command", required=True)
@@ -115,4 +128,13 @@ def register(subparsers) -> None:
     plot.add_argument("--data", nargs="*", default=None, metavar="FILE", help="flight logs to overlay as points")
     plot.add_argument("--params", default="gp.yaml")
     plot.set_defaults(func=_plot)
+    hold = sub.add_parser("holdout", help="fit on all but every N-th time block of each flight; binned f_z errors on those")
+    hold.add_argument("--flight", nargs="+", action="append", required=True, metavar="FILE",
+                      help="the logs of one flight (repeat per flight)")
+    hold.add_argument("--block-s", type=float, default=4.0, help="time block length in s (default 4)")
+    hold.add_argument("--every", type=int, default=5, help="hold out every N-th block (default 5)")
+    hold.add_argument("--train-stride", type=int, default=1, help="keep every N-th training row (default 1: all)")
+    hold.add_argument("--params", default="gp.yaml")
+    hold.add_argument("--vehicles", default="vehicles.yaml", help="vehicle registry (default params/vehicles.yaml)")
+    hold.set_defaults(func=_holdout)
 
