@@ -162,7 +162,8 @@ class FitResult:
     n_starts: int
 
 
-def _initial_kernel(spec: str, x: np.ndarray, y: np.ndarray) -> Kernel:
+def initial_kernel(spec: str, x: np.ndarray, y: np.ndarray) -> Kernel:
+    """The optimiser's start: lengthscales = the inputs' spread, variance = the targets' (split over parts)."""
     kernel = kernel_from_spec(spec, input_dim=x.shape[1])
     ls = np.maximum(x.std(axis=0), 1e-3)
     var = max(float(np.var(y)), 1e-12)
@@ -176,7 +177,8 @@ def _initial_kernel(spec: str, x: np.ndarray, y: np.ndarray) -> Kernel:
     return new[0] if len(new) == 1 else SumKernel(new)
 
 
-def _bounds(kernel: Kernel, cfg: GPConfig) -> list[tuple[float, float]]:
+def hyper_bounds(kernel: Kernel, cfg: GPConfig) -> list[tuple[float, float]]:
+    """Log-space bounds of ``kernel.theta`` from ``cfg``, then the log noise variance's."""
     out = []
     for name in kernel.param_names:
         base = name.split(".")[-1]
@@ -258,7 +260,7 @@ def fit_gp(x: np.ndarray, y: np.ndarray, config: Optional[GPConfig] = None,
     """
     cfg = config or GPConfig()
     x, y = check_training_data(x, y, cfg.min_points)
-    kernel0 = _initial_kernel(cfg.kernel, x, y)
+    kernel0 = initial_kernel(cfg.kernel, x, y)
     z = None
     if cfg.method == "sparse":
         if inducing_m is not None:
@@ -286,7 +288,7 @@ def fit_gp(x: np.ndarray, y: np.ndarray, config: Optional[GPConfig] = None,
     # Small data sets: the exact likelihood (GPConfig.exact_likelihood_max_points says why).
     exact_likelihood = z is None or x.shape[0] <= int(cfg.exact_likelihood_max_points)
 
-    bounds = _bounds(kernel0, cfg)
+    bounds = hyper_bounds(kernel0, cfg)
     lo, hi = np.array(bounds).T
     phi0 = np.clip(np.concatenate([kernel0.theta, [np.log(max(0.1 * np.var(y), 1e-12))]]), lo, hi)
     if optimize:

@@ -55,8 +55,8 @@ from lingp_mpc_ros.gp.config import GPConfig
 from lingp_mpc_ros.gp.kernels import Kernel
 from lingp_mpc_ros.gp.model import GPModel
 from lingp_mpc_ros.gp.regression import (
-    _bounds,
-    _initial_kernel,
+    hyper_bounds,
+    initial_kernel,
     dtc_nll_terms,
     dtc_posterior,
     exact_nll_terms,
@@ -142,20 +142,13 @@ def build_swarm_model(kernels: Sequence[Kernel], noise_variance_n2: float, data:
 
 @dataclasses.dataclass(frozen=True)
 class SwarmFitResult:
-    """Outcome of :func:`fit_set_gp`.
+    """Outcome of :func:`fit_set_gp`; ``success``, ``nll``, ``message`` and ``n_starts`` as in
+    :class:`~lingp_mpc_ros.gp.regression.FitResult`.
 
     Attributes
     ----------
-    success
-        The best L-BFGS-B start converged.
     swarm
         The fitted :class:`SwarmForceModel` (also when ``success`` is false: the best point found).
-    nll
-        Negative log marginal likelihood at the optimum (nats).
-    message
-        The optimiser's message of the best start.
-    n_starts
-        Number of L-BFGS-B starts.
     n_rows, n_empty_rows
         Rows fitted, and how many of them had no neighbour (they inform the noise only).
     model
@@ -220,7 +213,7 @@ def fit_set_gp(d_m: np.ndarray, mask: np.ndarray, y: np.ndarray, receiver_type: 
     data = set_data(d_m, mask, recv, src)
     if not data.keys:
         raise DataError(f"set GP training data: none of the {n} rows has a neighbour; nothing to learn")
-    kernels0 = [_initial_kernel(cfg.kernel, x, y) for x in data.x_m]
+    kernels0 = [initial_kernel(cfg.kernel, x, y) for x in data.x_m]
     z_m = None
     if cfg.method == "sparse":
         z_m = [select_inducing(x, cfg.num_inducing, cfg.inducing_method, cfg.seed, k) for x, k in zip(data.x_m, kernels0)]
@@ -246,7 +239,7 @@ def fit_set_gp(d_m: np.ndarray, mask: np.ndarray, y: np.ndarray, receiver_type: 
         except DataError:
             return np.inf, np.zeros_like(phi)
 
-    bounds = [b for k in kernels0 for b in _bounds(k, cfg)[:-1]] + [tuple(cfg.log_noise_bounds)]
+    bounds = [b for k in kernels0 for b in hyper_bounds(k, cfg)[:-1]] + [tuple(cfg.log_noise_bounds)]
     lo, hi = np.array(bounds).T
     phi0 = np.clip(np.concatenate([k.theta for k in kernels0] + [[np.log(max(0.1 * np.var(y), 1e-12))]]), lo, hi)
     phi, success, message, nll, n_starts = minimise_nll(objective, phi0, bounds, cfg, what="fit_set_gp")

@@ -12,6 +12,7 @@ from lingp_mpc_ros.gp.set_kernel import set_data, set_gram
 from lingp_mpc_ros.gp.set_regression import build_swarm_model, fit_set_gp, nll_set_dtc, nll_set_exact
 from lingp_mpc_ros.gp.swarm_model import SwarmForceModel
 from lingp_mpc_ros.gp.training import fit_force_model
+from tests.gp.test_gp import _central
 
 TYPES = ("small", "large")
 
@@ -69,15 +70,6 @@ def test_permuting_slots_changes_nothing():
     mu_p, var_p = model_p.predict_rows(recv, sp, dp, mp)
     np.testing.assert_allclose(mu_p, mu, atol=1e-10)  # round-off of two factorizations only
     np.testing.assert_allclose(var_p, var, atol=1e-10)
-
-
-def _central(f, x0, h):
-    out = []
-    for i in range(x0.size):
-        e = np.zeros_like(x0)
-        e[i] = h
-        out.append((f(x0 + e) - f(x0 - e)) / (2 * h))
-    return np.array(out)
 
 
 @pytest.mark.parametrize("which", ["exact", "dtc"])
