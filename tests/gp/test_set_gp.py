@@ -228,6 +228,12 @@ def test_save_load_round_trip_and_pair_files(tmp_path):
     legacy = SwarmForceModel.load(path)
     assert list(legacy.components) == [("*", "*")] and legacy.component("small", "large") is legacy.components[("*", "*")]
     np.testing.assert_array_equal(GPModel.load(path).weights, pair.weights)
+    # the sum of two neighbours through one component: var = k11 + k22 + 2 k12 - (k1 + k2) S (k1 + k2)^T
+    x = np.array([[0.05, 0.0, 0.1], [-0.1, 0.02, 0.2]])
+    kz = pair.kernel(x, pair.support_m).sum(axis=0)
+    want_var = pair.kernel(x, x).sum() - kz @ pair.variance_matrix @ kz
+    mean, var = legacy.predict("small", ["small", "large"], x)
+    assert mean == pytest.approx(pair.predict(x)[0].sum(), abs=1e-12) and var == pytest.approx(want_var, abs=1e-12)
     bad = {k: v for k, v in swarm.to_arrays().items()}
     bad["swarm_format_version"] = np.asarray(9)
     with pytest.raises(DataError, match="swarm_format_version 9"):
