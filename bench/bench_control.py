@@ -159,7 +159,7 @@ def main() -> None:
             )
     counts = admm_iterations_to_osqp_accuracy(20, args.steps)
     print(f"ADMM iterations to OSQP's accuracy (N=20, {len(counts)} sampled steps): median {np.median(counts):.0f}, max {max(counts)}")
-    print(f"K neighbours (N=20; x LQR = median and p95 step over the median LQR step of the same run):")
+    print("K neighbours (N=20; x LQR = median and p95 step over the median LQR step of the same run):")
     print(f"{'backend':7s} {'K':>3s} {'median ms':>10s} {'p95 ms':>8s} {'LQR ms':>8s} {'x LQR':>7s} {'p95 x':>7s} {'it med':>6s} {'it max':>6s} {'unconv':>6s} {'fallbk':>6s} {'min sep m':>9s}")
     for k_nb in range(len(NEIGHBOUR_OFFSETS_M) + 1):
         for backend in ("admm", "osqp"):

@@ -1,7 +1,7 @@
 """Start a graph of node processes, watch them, and stop them all cleanly (no ``ros2 launch`` here).
 
-Children get the caller's environment with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``
-unless the caller set it. They are stopped in reverse start order with SIGINT (what a
+Children get the caller's environment with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and
+``OPENBLAS_NUM_THREADS=1`` unless the caller set them. They are stopped in reverse start order with SIGINT (what a
 Ctrl-C in a terminal sends), then SIGTERM and SIGKILL for any that ignore it; on Ctrl-C of
 the launcher itself the same happens, so the recorder always closes its bag.
 """
@@ -49,6 +49,7 @@ class Launcher:
         self.log_dir.mkdir(parents=True, exist_ok=True)
         self.env = dict(os.environ)
         self.env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        self.env.setdefault("OPENBLAS_NUM_THREADS", "1")  # small matrices: see the Makefile
         self.env["PYTHONUNBUFFERED"] = "1"
         self.env.update(env or {})
         self.processes: list[Process] = []

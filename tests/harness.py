@@ -86,6 +86,7 @@ def ros_env(domain_id: int) -> dict[str, str]:
     env = dict(os.environ)
     env["ROS_DOMAIN_ID"] = str(domain_id)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    env.setdefault("OPENBLAS_NUM_THREADS", "1")  # as the Makefile and the launcher (small matrices)
     env["PYTHONUNBUFFERED"] = "1"
     return env
 

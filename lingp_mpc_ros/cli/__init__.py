@@ -19,8 +19,11 @@ from lingp_mpc_ros.errors import LingpError
 
 
 def localhost_only_dds() -> None:
-    """Keep DDS discovery on this host unless the user chose otherwise explicitly."""
+    """Keep DDS discovery on this host unless the user chose otherwise explicitly; and one BLAS
+    thread (the Makefile says why), for this process if numpy is not loaded yet and for the
+    node processes it starts."""
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
 def build_parser() -> argparse.ArgumentParser:
