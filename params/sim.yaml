@@ -37,7 +37,8 @@
           decay_m: 0.4846
           width_0_m: 0.03172
           width_slope: 0.05027
-          reference_mass_kg: 0.032 # mass of the upper drone in the calibration flight
+          reference_vehicle: cf21_stock  # type of the upper drone in the calibration flight (cf50/cf51):
+                                         # its mass is the reference_mass_kg of s_ij = m_j / m_ref
       ground_effect:
         enabled: true
         coeff: 11.37

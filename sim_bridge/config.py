@@ -39,6 +39,8 @@ NODE_NAME = "sim_bridge"
 #: Keys of the simulator's file that derive from params/timing.yaml -> the timing block's names.
 TIMING_KEYS = {"physics_rate_hz": "physics_rate_hz", "control_rate_hz": "control_rate_hz",
                "mocap.rate_hz": "mocap_rate_hz"}
+#: Keys of the simulator's file that derive from a vehicle type of params/vehicles.yaml -> the key naming it.
+VEHICLE_KEYS = {"effects.downwash.realistic.reference_mass_kg": "effects.downwash.realistic.reference_vehicle"}
 DRONE_NAME_PATTERN = re.compile(r"^cf[1-9][0-9]*$")
 
 
@@ -131,14 +133,18 @@ class PaperDownwashParams:
 
 @dataclass(frozen=True)
 class RealisticDownwashParams:
-    """Gaussian-jet downwash fitted to the neural-swarm flight (``tools/calibrate_downwash.py``)."""
+    """Gaussian-jet downwash fitted to the neural-swarm flight (``tools/calibrate_downwash.py``).
+
+    ``reference_mass_kg`` is the mass of the upper drone in the calibration flight; the file
+    names its vehicle type instead (``reference_vehicle``), whose mass the loader fills in.
+    """
 
     amplitude_n: float = 0.2058
     rise_m: float = 0.01403
     decay_m: float = 0.4846
     width_0_m: float = 0.03172
     width_slope: float = 0.05027
-    reference_mass_kg: float = 0.032
+    reference_mass_kg: float = 0.032  # the cf21_stock mass of params/vehicles.yaml (test_params_defaults)
 
 
 @dataclass(frozen=True)
@@ -382,17 +388,31 @@ def _build_drones(registry: VehicleRegistry, drones: Mapping[str, Any]) -> tuple
     return tuple(sorted(specs, key=lambda s: int(s.name[2:]) if DRONE_NAME_PATTERN.match(s.name) else 0))
 
 
+def _fill_reference_mass(values: dict[str, Any], registry: VehicleRegistry) -> None:
+    """Replace ``effects.downwash.realistic.reference_vehicle`` by that type's mass (unless a mass is given)."""
+    realistic = ((values.get("effects") or {}).get("downwash") or {}).get("realistic")
+    if not isinstance(realistic, dict) or "reference_vehicle" not in realistic:
+        return
+    name = realistic.pop("reference_vehicle")
+    if name not in registry.types:
+        raise SimConfigError(f"effects.downwash.realistic: parameter 'reference_vehicle' = {name!r}; expected a "
+                             f"vehicle type of {registry.source}: one of {sorted(registry.types)}")
+    realistic.setdefault("reference_mass_kg", registry.types[name].mass_kg)
+
+
 def config_from_mapping(values: Mapping[str, Any], where: str = "sim config",
                         registry: VehicleRegistry | None = None) -> SimConfig:
     """Build and validate a :class:`SimConfig` from a ``ros__parameters`` mapping.
 
     ``drones.cfN.model`` names a type of ``registry`` (default: params/vehicles.yaml).
     """
-    values = dict(values)
+    values = copy.deepcopy(dict(values))
     if "models" in values:
         raise SimConfigError(f"{where}: parameter 'models' is no longer read: vehicle types live in "
                              "params/vehicles.yaml ('types'); drones.cfN.model names one of them")
-    values["drones"] = _build_drones(registry or load_vehicles(), values.get("drones"))
+    registry = registry or load_vehicles()
+    values["drones"] = _build_drones(registry, values.get("drones"))
+    _fill_reference_mass(values, registry)
     config = build_nested_dataclass(SimConfig, values, where, error=SimConfigError)
     config.validate()
     return config

@@ -2,7 +2,7 @@
 """Fit the ``realistic`` downwash preset of params/sim.yaml to the real neural-swarm two-drone flight.
 
 Data: ``../shared/data/real/neural-swarm/dc19_random_walk_small_small_cf5{0,1}_04.csv`` (two
-32 g Crazyflie 2.1 random-walking around each other). The force residual
+stock Crazyflie 2.1, type ``cf21_stock`` of params/vehicles.yaml, random-walking around each other). The force residual
 f_a = m dv/dt - m g - R f_u (authors' PWM + battery thrust model) and the pairing of the
 two drones come from :mod:`lingp_mpc_ros.flightdata`; every drone is "self" in turn.
 
@@ -33,6 +33,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from lingp_mpc_ros.flightdata import binned_residual_medians, interaction_samples, load_flight
+from lingp_mpc_ros.vehicles import load_vehicles
 from sim_bridge.config import RealisticDownwashParams
 from sim_bridge.downwash import realistic_force_z_n
 
@@ -69,8 +70,20 @@ def binned_medians(d_m: np.ndarray, f_z_n: np.ndarray):
     return rows[:, 0], rows[:, 1], rows[:, 2], rows[:, 3]
 
 
-def fit(d_m: np.ndarray, f_z_n: np.ndarray, reference_mass_kg: float = 0.032) -> tuple[RealisticDownwashParams, float]:
-    """Least-squares fit of the realistic preset to the binned medians; returns (params, offset_n)."""
+def reference_vehicle() -> str:
+    """The vehicle type of the flight's drones (params/vehicles.yaml): both are of one type."""
+    registry = load_vehicles()
+    kinds = {registry.type_name_of(name) for name in DRONES}
+    if len(kinds) != 1:
+        raise SystemExit(f"calibrate_downwash: the drones {DRONES} are of several types {sorted(kinds)}")
+    return kinds.pop()
+
+
+def fit(d_m: np.ndarray, f_z_n: np.ndarray, reference_mass_kg: float) -> tuple[RealisticDownwashParams, float]:
+    """Least-squares fit of the realistic preset to the binned medians; returns (params, offset_n).
+
+    ``reference_mass_kg``: the mass of the upper drone of the flight (kg).
+    """
     dz, dxy, med, count = binned_medians(d_m, f_z_n)
     # Offset b: median residual far from any interaction (neighbour not above, or far laterally).
     far = (d_m[:, 2] <= 0) | (np.hypot(d_m[:, 0], d_m[:, 1]) > 0.3)
@@ -101,12 +114,14 @@ def main(argv=None) -> int:
         print(f"calibrate_downwash: data directory {args.data_dir} does not exist", file=sys.stderr)
         return 2
     d, fz = load_pair_samples(args.data_dir)
-    params, offset = fit(d, fz)
+    vehicle = reference_vehicle()
+    params, offset = fit(d, fz, load_vehicles().vehicle(vehicle).mass_kg)
     print(f"# fitted on {len(fz)} rows of {', '.join(DRONES)}; thrust-model offset {offset / GRAM_N:+.2f} g "
           "(not an interaction, not written)")
     print("realistic:")
-    for name in ("amplitude_n", "rise_m", "decay_m", "width_0_m", "width_slope", "reference_mass_kg"):
+    for name in ("amplitude_n", "rise_m", "decay_m", "width_0_m", "width_slope"):
         print(f"  {name}: {getattr(params, name):.4g}")
+    print(f"  reference_vehicle: {vehicle}")
     data = binned_residual_medians(d[:, None, :], fz)
     model = binned_residual_medians(d[:, None, :], realistic_force_z_n(d[:, 2], np.hypot(d[:, 0], d[:, 1]), 1.0,
                                                                         params))

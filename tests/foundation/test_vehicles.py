@@ -133,3 +133,15 @@ def test_each_type_gets_its_own_belief():
     assert heavier.mass_kg == 0.035
     assert heavier.rotor_speed_max_radps == quadrotor_params_for("cf21_stock").rotor_speed_max_radps
     assert math.isclose(heavier.rotor_speed_max_radps, math.sqrt(1.9 * 0.032 * 9.81 / (4 * 2.0e-8)), rel_tol=1e-12)
+
+
+def test_downwash_reference_mass_is_its_vehicles_and_an_unknown_one_is_named():
+    from sim_bridge.errors import SimConfigError
+
+    assert load_sim_config().effects.downwash.realistic.reference_mass_kg == load_vehicles().vehicle("cf21_stock").mass_kg
+    heavy = load_sim_config(overrides={"effects": {"downwash": {"realistic": {"reference_vehicle": "cf21_parrot"}}}})
+    assert heavy.effects.downwash.realistic.reference_mass_kg == 0.067
+    with pytest.raises(SimConfigError, match=r"reference_vehicle' = 'cf9'"):
+        load_sim_config(overrides={"effects": {"downwash": {"realistic": {"reference_vehicle": "cf9"}}}})
+    with pytest.raises(SimConfigError, match=r"drones.cf1: parameter 'model' = 'cf9'.*vehicles\.yaml"):
+        load_sim_config(overrides={"drones": {"cf1": {"model": "cf9"}}})

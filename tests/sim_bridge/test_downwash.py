@@ -11,15 +11,18 @@ import pytest
 from sim_bridge.config import DownwashParams, PaperDownwashParams, load_sim_config
 from sim_bridge.downwash import DownwashModel, realistic_force_z_n
 from sim_bridge.swarm_sim import Scenario
-from tests.conftest import REPO_ROOT, sim_yaml
+from tests.conftest import REPO_ROOT, sim_yaml, vehicles_yaml
 
 R_PROP = 0.0231
 GRAM_N = 9.80665e-3
 
 
 def realistic_constants() -> dict:
-    """The ``realistic`` preset's constants as params/sim.yaml states them."""
-    return sim_yaml()["effects"]["downwash"]["realistic"]
+    """The ``realistic`` preset's constants as params/sim.yaml states them (the reference mass: its
+    ``reference_vehicle``'s mass as params/vehicles.yaml states it)."""
+    c = dict(sim_yaml()["effects"]["downwash"]["realistic"])
+    c["reference_mass_kg"] = vehicles_yaml()["types"][c.pop("reference_vehicle")]["mass_kg"]
+    return c
 
 
 def realistic_formula(dz, dxy, upper_mass_kg, c):
