@@ -15,7 +15,7 @@ import dataclasses
 import math
 import types as _types
 from pathlib import Path
-from typing import Any, Mapping, Optional
+from typing import Any, Mapping, NamedTuple, Optional
 
 from lingp_mpc_ros.errors import DataError, ParameterError
 from lingp_mpc_ros.params import build_dataclass, node_params, params_dir
@@ -101,9 +101,8 @@ class VehicleType:
                 if f.name not in ("name", "thrust_poly_g")}
 
 
-@dataclasses.dataclass(frozen=True)
-class VehicleRegistry:
-    """Vehicle types and which type each drone id is.
+class VehicleRegistry(NamedTuple):
+    """Vehicle types and which type each drone id is (immutable: its mappings are read-only views).
 
     Attributes
     ----------
@@ -171,14 +170,31 @@ def registry_from_mapping(values: Mapping[str, Any], where: str) -> VehicleRegis
         raise ParameterError(f"{where}: 'types' is empty; expected at least one vehicle type")
     types = {str(name): build_dataclass(VehicleType, {**_resolve(str(name), raw, where), "name": str(name)},
                                         f"{where}/types/{name}") for name in raw}
-    maps = {}
-    for key in ("drones", "default_type"):
-        mapping = {str(k): str(v) for k, v in (values.get(key) or {}).items()}
-        for k, v in mapping.items():
-            if v not in types:
-                raise ParameterError(f"{where}/{key}/{k}: type {v!r} is not in 'types' ({sorted(types)})")
-        maps[key] = _types.MappingProxyType(mapping)
-    return VehicleRegistry(_types.MappingProxyType(types), maps["drones"], maps["default_type"], where)
+    default_type = {str(k): str(v) for k, v in (values.get("default_type") or {}).items()}
+    for source, name in default_type.items():
+        _require_type(name, types, f"{where}/default_type/{source}")
+    drones = _drone_map(values.get("drones"), types, where)
+    return VehicleRegistry(_types.MappingProxyType(types), _types.MappingProxyType(drones),
+                           _types.MappingProxyType(default_type), where)
+
+
+def _require_type(name: str, types: Mapping[str, VehicleType], where: str) -> None:
+    if name not in types:
+        raise ParameterError(f"{where}: type {name!r} is not in 'types' ({sorted(types)})")
+
+
+def _drone_map(groups: Any, types: Mapping[str, VehicleType], where: str) -> dict[str, str]:
+    """``drones: [{type: T, ids: [...]}, ...]`` -> drone id -> type name (an id in two groups is an error)."""
+    drones: dict[str, str] = {}
+    for i, group in enumerate(groups or []):
+        if not isinstance(group, Mapping) or set(group) != {"type", "ids"}:
+            raise ParameterError(f"{where}/drones[{i}] = {group!r}: expected a mapping with 'type' and 'ids'")
+        _require_type(str(group["type"]), types, f"{where}/drones[{i}]")
+        for drone in group["ids"] or []:
+            if str(drone) in drones:
+                raise ParameterError(f"{where}/drones[{i}]: id {drone!r} is already of type {drones[str(drone)]!r}")
+            drones[str(drone)] = str(group["type"])
+    return drones
 
 
 def load_vehicles(path: str = "vehicles.yaml", node_name: str = SECTION) -> VehicleRegistry:

@@ -49,13 +49,11 @@
         mass_kg: 0.0347
         thrust_poly_g: null
 
-    drones:                        # drone id (in the log's file name) -> type
-      cf50: cf21_stock
-      cf51: cf21_stock
-      cf52: cf21_stock
-      cf100: cf21_parrot
-      cf101: cf21_parrot
-      cf102: cf21_parrot
+    drones:                        # the type of each drone id (the id is in the log's file name)
+      - type: cf21_stock
+        ids: [cf50, cf51, cf52]
+      - type: cf21_parrot
+        ids: [cf100, cf101, cf102]
 
     # Sources whose file names carry no drone id: every drone of that source is this type.
     default_type:

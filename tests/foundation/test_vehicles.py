@@ -71,7 +71,11 @@ NO_MASS = {k: v for k, v in FULL.items() if k != "mass_kg"}
     ({"types": {"cf": {**FULL, "mass_kg": -1.0}}}, "mass_kg = -1.0"),
     ({"types": {"cf": {**FULL, "thrust_poly_g": [1.0, 2.0]}}}, "thrust_poly_g.*expected 5 coefficients"),
     ({"types": {}}, "'types' is empty"),
-    ({"types": {"cf": FULL}, "drones": {"cf1": "cf2x"}}, r"drones/cf1: type 'cf2x' is not in 'types'"),
+    ({"types": {"cf": FULL}, "drones": [{"type": "cf2x", "ids": ["cf1"]}]}, r"drones\[0\]: type 'cf2x' is not in 'types'"),
+    ({"types": {"cf": FULL}, "drones": [{"type": "cf", "ids": ["cf1"]}, {"type": "cf", "ids": ["cf1"]}]},
+     r"drones\[1\]: id 'cf1' is already of type 'cf'"),
+    ({"types": {"cf": FULL}, "drones": {"cf1": "cf"}}, r"drones\[0\] = 'cf1': expected a mapping with 'type' and 'ids'"),
+    ({"types": {"cf": FULL}, "default_type": {"nanobench": "cf9"}}, r"default_type/nanobench: type 'cf9'"),
     ({"types": {"cf": FULL}, "colour": "red"}, r"unknown key\(s\) \['colour'\]"),
 ])
 def test_bad_registry_names_the_field(mapping, match):
