@@ -11,6 +11,7 @@ noise that a finite difference amplifies).
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 from typing import Optional, Sequence
 
 import numpy as np
@@ -53,7 +54,7 @@ PADDING = ""
 ANY = "*"
 
 
-def _object_column(value, shape: tuple[int, ...], fill: str, name: str) -> np.ndarray:
+def _object_column(value, shape: tuple[int, ...], name: str, fill: str = PADDING) -> np.ndarray:
     if value is None:
         return np.full(shape, fill, dtype=object)
     arr = np.asarray(value, dtype=object)
@@ -106,17 +107,18 @@ class InteractionSamples:
             raise DataError(f"InteractionSamples.d_m: expected shape (N, K, 3), got {d.shape}")
         n, k = d.shape[:2]
         for name, tail in (("f_a_n", (3,)), ("t_s", ()), ("self_name", ())):
-            if np.shape(getattr(self, name)) != (n, *tail):
-                raise DataError(f"InteractionSamples.{name}: expected shape {(n, *tail)}, got {np.shape(getattr(self, name))}")
+            shape = np.shape(getattr(self, name))
+            if shape != (n, *tail):
+                raise DataError(f"InteractionSamples.{name}: expected shape {(n, *tail)}, got {shape}")
         real = np.all(np.isfinite(d), axis=2)
+        # Samples built without names or types (e.g. the live estimator): real slots are "*" (any).
         slot_fill = np.where(real, ANY, PADDING).astype(object)
         object.__setattr__(self, "d_m", d)
-        object.__setattr__(self, "neighbour_name",
-                           slot_fill if self.neighbour_name is None else _object_column(self.neighbour_name, (n, k), "", "neighbour_name"))
-        object.__setattr__(self, "neighbour_type",
-                           slot_fill.copy() if self.neighbour_type is None else _object_column(self.neighbour_type, (n, k), "", "neighbour_type"))
-        object.__setattr__(self, "self_type", _object_column(self.self_type, (n,), ANY, "self_type"))
-        object.__setattr__(self, "flight", _object_column(self.flight, (n,), "", "flight"))
+        for name in ("neighbour_name", "neighbour_type"):
+            value = getattr(self, name)
+            object.__setattr__(self, name, slot_fill.copy() if value is None else _object_column(value, (n, k), name))
+        object.__setattr__(self, "self_type", _object_column(self.self_type, (n,), "self_type", ANY))
+        object.__setattr__(self, "flight", _object_column(self.flight, (n,), "flight", ""))
         named = self.neighbour_name != PADDING
         if not np.array_equal(named, real):
             row = int(np.flatnonzero(np.any(named != real, axis=1))[0])
@@ -238,9 +240,12 @@ def _interp_position(t_query: np.ndarray, t_s: np.ndarray, position_m: np.ndarra
     return pos, valid
 
 
-def time_spans(flights: Sequence[FlightData]) -> str:
-    """``"cf50 [0.00, 64.01] s, cf51 [...]"``: the time span of each drone, for error messages."""
-    return ", ".join(f"{f.name} [{f.t_s[0]:.2f}, {f.t_s[-1]:.2f}] s" for f in flights)
+def time_spans(flights: Sequence[FlightData], files: Optional[Sequence[str]] = None) -> str:
+    """``"cf50 [0.00, 64.01] s, ..."`` (with ``files``: ``"a_cf50.csv (cf50) [0.00, 64.01] s, ..."``),
+    the time span of each drone, for error messages."""
+    labels = ([f.name for f in flights] if files is None
+              else [f"{Path(p).name} ({f.name})" for p, f in zip(files, flights)])
+    return ", ".join(f"{label} [{f.t_s[0]:.2f}, {f.t_s[-1]:.2f}] s" for label, f in zip(labels, flights))
 
 
 def _vehicle_type(flight: FlightData, registry) -> str:

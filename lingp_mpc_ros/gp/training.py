@@ -22,6 +22,7 @@ from lingp_mpc_ros.flightdata import (
     interaction_samples,
     load_flight,
 )
+from lingp_mpc_ros.flightdata.samples import time_spans
 from lingp_mpc_ros.gp.config import GPConfig
 from lingp_mpc_ros.gp.regression import FitResult, fit_gp
 
@@ -30,10 +31,6 @@ def flight_label(paths: Sequence[str]) -> str:
     """A flight's name from its files: the stems without drone ids (``dc19_..._cf50_04.csv`` -> ``dc19_..._04``)."""
     stems = sorted({re.sub(r"_?cf\d+", "", Path(p).stem, flags=re.IGNORECASE) or Path(p).stem for p in paths})
     return "+".join(stems)
-
-
-def _time_spans(paths: Sequence[str], flights: Sequence[FlightData], owner: Sequence[str]) -> str:
-    return ", ".join(f"{Path(p).name} ({f.name}) [{f.t_s[0]:.2f}, {f.t_s[-1]:.2f}] s" for p, f in zip(owner, flights))
 
 
 def load_one_flight(paths: Sequence[str], params: Optional[FlightDataParams] = None, registry=None,
@@ -54,7 +51,7 @@ def load_one_flight(paths: Sequence[str], params: Optional[FlightDataParams] = N
                         f"{names} (two flights go in two {option} options)")
     if max(f.t_s[0] for f in flights) >= min(f.t_s[-1] for f in flights):
         raise DataError(f"{option}: the drones of this flight do not overlap in time: "
-                        f"{_time_spans(paths, flights, owner)}; expected logs of drones that flew together")
+                        f"{time_spans(flights, owner)}; expected logs of drones that flew together")
     return flights
 
 
