@@ -139,6 +139,13 @@ class VehicleRegistry(NamedTuple):
                                       f"types: {sorted(self.types)}")
         return self.types[type_name]
 
+    def with_drones(self, drones: Mapping[str, str]) -> "VehicleRegistry":
+        """This registry with more drone ids (e.g. a simulated scenario's ``{"cf2": "cf21_parrot"}``)."""
+        for drone, name in drones.items():
+            self.vehicle(name)  # UnknownVehicleError naming the type and the file
+        merged = {**self.drones, **{str(k): str(v) for k, v in drones.items()}}
+        return self._replace(drones=_types.MappingProxyType(merged))
+
     def default_type_of(self, source: str) -> VehicleType:
         """The type of every drone of a source whose logs carry no drone id (e.g. ``"nanobench"``)."""
         if source not in self.default_type:

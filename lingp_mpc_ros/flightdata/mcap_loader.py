@@ -7,14 +7,15 @@ the commanded rotor speed passed through the estimator's believed first-order la
 is read. Drones without motor commands (e.g. flown by the onboard PID) are skipped.
 
 Beliefs come from the parameter files: mass and kf from ``params/mpc.yaml`` (``model``: a
-vehicle type of params/vehicles.yaml, which also types every drone of the bag), the lag from
-``params/fly.yaml`` (``estimator.motor_tau_s``).
+vehicle type of params/vehicles.yaml), the lag from ``params/fly.yaml`` (``estimator.motor_tau_s``).
+A drone whose id the registry lists (e.g. ``load_vehicles().with_drones(plan.vehicles)`` for a
+mixed-type scenario) gets its own type's mass and kf instead.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
+from typing import Callable, Optional
 
 import numpy as np
 
@@ -66,14 +67,26 @@ def commanded_rotor_sq_at(t_s: np.ndarray, cmd_t_s: np.ndarray, cmd_u_sq: np.nda
     return out, valid
 
 
-def _beliefs(registry: VehicleRegistry) -> tuple[float, float, float, str]:
-    """Believed mass (kg), kf (N/(rad/s)^2), motor lag (s) and vehicle type name of the bag's drones."""
+#: A drone's believed (mass_kg, kf_n_per_radps2, vehicle type name).
+Belief = tuple[float, float, str]
+
+
+def _beliefs(registry: VehicleRegistry) -> tuple[Callable[[str], Belief], float]:
+    """The belief of each drone id (its registry type, else params/mpc.yaml's model) and the motor lag (s)."""
     model = dict(node_params("mpc.yaml", "mpc_controller").get("model", {}) or {})
     vehicle = str(model.pop("vehicle", ""))
-    belief = (quadrotor_params_for(registry.vehicle(vehicle), model, where="mpc.yaml:/mpc_controller/model")
-              if vehicle else quadrotor_params_from_mapping(model, "mpc.yaml:/mpc_controller/model"))
+    where = "mpc.yaml:/mpc_controller/model"
+    default = (quadrotor_params_for(registry.vehicle(vehicle), model, where=where) if vehicle
+               else quadrotor_params_from_mapping(model, where))
     est = node_params("fly.yaml", "fly").get("estimator", {}) or {}
-    return belief.mass_kg, belief.kf_n_per_radps2, float(est.get("motor_tau_s", 0.0)), vehicle
+
+    def belief_of(drone: str) -> Belief:
+        if drone not in registry.drones:
+            return default.mass_kg, default.kf_n_per_radps2, vehicle
+        typed = registry.type_of(drone)
+        return typed.mass_kg, typed.kf_n_per_radps2, typed.name
+
+    return belief_of, float(est.get("motor_tau_s", 0.0))
 
 
 def _topics(path) -> list[str]:
@@ -83,9 +96,11 @@ def _topics(path) -> list[str]:
     return [t for t in bag_info(path).topics if len(t.strip("/").split("/")) == 2]
 
 
-def flights_from_mcap(path, mass_kg: float, kf_n_per_radps2: float, motor_tau_s: float,
-                      vehicle_type: str = "") -> list[FlightData]:
-    """One :class:`FlightData` per drone that has both odometry and motor commands (all of ``vehicle_type``)."""
+def flights_from_mcap(path, belief_of: Callable[[str], Belief], motor_tau_s: float) -> list[FlightData]:
+    """One :class:`FlightData` per drone that has both odometry and motor commands.
+
+    ``belief_of(drone)`` gives the drone's believed mass (kg), kf (N/(rad/s)^2) and type name.
+    """
     from lingp_mpc_ros.bag.reader import decode_messages, read_messages
     from lingp_mpc_ros.interfaces.command_msgs import motor_command_from_msg
     from lingp_mpc_ros.interfaces.state_msgs import odometry_from_msg
@@ -115,6 +130,7 @@ def flights_from_mcap(path, mass_kg: float, kf_n_per_radps2: float, motor_tau_s:
         if valid.sum() < 2:
             continue
         sel = np.flatnonzero(valid)
+        mass_kg, kf_n_per_radps2, vehicle_type = belief_of(drone)
         flights.append(FlightData.from_rotor_speeds(
             drone, t[sel], np.vstack([rows[i][1] for i in sel]), np.vstack([rows[i][2] for i in sel]),
             np.vstack([rows[i][3] for i in sel]), omega_sq[sel], kf_n_per_radps2, mass_kg, source="mcap",

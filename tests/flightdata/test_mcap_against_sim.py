@@ -21,6 +21,8 @@ from lingp_mpc_ros.experiments.plans import collect_plan
 from lingp_mpc_ros.experiments.runner import run_flight
 from lingp_mpc_ros.flightdata import force_samples, load_flight
 from lingp_mpc_ros.planning import load_planner_params
+from lingp_mpc_ros.vehicles import load_vehicles
+from tests.conftest import vehicles_yaml
 
 
 @pytest.fixture(scope="module")
@@ -57,3 +59,18 @@ def test_mcap_force_samples_equal_the_simulators_true_force(pass_over):
     impulse_true = np.sum(true[:, 2]) * dt
     impulse = np.sum(samples.f_a_n[:, 2]) * dt
     assert impulse == pytest.approx(impulse_true, rel=0.05)
+
+
+def test_a_drone_the_registry_lists_gets_its_types_belief(pass_over):
+    # A mixed-type scenario names each drone's type; the bag's thrust is kf w^2 of that type (kf of
+    # vehicles.yaml as the file states it) and its mass the type's; unlisted drones keep mpc.yaml's cf2x.
+    fly, _, bag, _ = pass_over
+    plain = {f.name: f for f in load_flight(bag)}
+    typed = {f.name: f for f in load_flight(bag, registry=load_vehicles().with_drones({fly.upper_drone: "cf21_parrot"}))}
+    types = vehicles_yaml()["types"]
+    upper, lower = typed[fly.upper_drone], typed[fly.lower_drone]
+    assert (upper.vehicle_type, upper.mass_kg) == ("cf21_parrot", types["cf21_parrot"]["mass_kg"])
+    ratio = types["cf21_parrot"]["kf_n_per_radps2"] / types["cf2x"]["kf_n_per_radps2"]
+    np.testing.assert_allclose(upper.thrust_n, plain[fly.upper_drone].thrust_n * ratio, rtol=1e-12)
+    assert (lower.vehicle_type, lower.mass_kg) == ("cf2x", types["cf2x"]["mass_kg"])
+    np.testing.assert_array_equal(lower.thrust_n, plain[fly.lower_drone].thrust_n)

@@ -149,3 +149,11 @@ def test_downwash_reference_mass_is_its_vehicles_and_an_unknown_one_is_named():
         load_sim_config(overrides={"effects": {"downwash": {"realistic": {"reference_vehicle": "cf9"}}}})
     with pytest.raises(SimConfigError, match=r"drones.cf1: parameter 'model' = 'cf9'.*vehicles\.yaml"):
         load_sim_config(overrides={"drones": {"cf1": {"model": "cf9"}}})
+
+
+def test_with_drones_adds_ids_and_rejects_an_unknown_type():
+    registry = load_vehicles().with_drones({"cf2": "cf21_parrot"})
+    assert registry.type_name_of("cf2") == "cf21_parrot" and registry.type_name_of("cf50") == "cf21_stock"
+    assert "cf2" not in load_vehicles().drones
+    with pytest.raises(UnknownVehicleError, match=r"'cf9x'.*vehicles\.yaml"):
+        load_vehicles().with_drones({"cf2": "cf9x"})
