@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Iterable, Iterator
 
 from mcap.exceptions import McapError
-from mcap.records import Channel, Footer, Message, Schema
+from mcap.records import Channel, Footer, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 
 from lingp_mpc_ros.bag.errors import BagError
@@ -130,6 +130,17 @@ def read_messages(path: str | os.PathLike, topics: Iterable[str] | None = None, 
                     data=record.data,
                     schema_text=schema.data.decode("utf-8"),
                 )
+
+
+def read_metadata(path: str | os.PathLike) -> dict[str, dict[str, str]]:
+    """The bag's Metadata records, name -> string map (a later record of a name wins)."""
+    path = Path(path)
+    _check_header(path)
+    out: dict[str, dict[str, str]] = {}
+    for record in _iter_records(path, BagInfo(path=path)):
+        if isinstance(record, Metadata):
+            out[record.name] = dict(record.metadata)
+    return out
 
 
 def bag_info(path: str | os.PathLike) -> BagInfo:

@@ -68,6 +68,12 @@ class BagWriter:
         self._channels[topic] = (channel_id, type_name)
         return channel_id
 
+    def add_metadata(self, name: str, values: Mapping[str, str]) -> None:
+        """A named string -> string map stored in the file (an MCAP Metadata record), e.g. the
+        vehicle type of every drone (``"vehicles"``); read back with
+        :func:`~lingp_mpc_ros.bag.reader.read_metadata`."""
+        self._writer.add_metadata(name, {str(k): str(v) for k, v in values.items()})
+
     def write(self, topic: str, type_name: str, data: bytes, log_time_ns: int, publish_time_ns: int | None = None) -> None:
         """Append one serialized (CDR) message; registers the channel on first use."""
         if self.closed:

@@ -1,4 +1,4 @@
-"""``lingp collect``: the data-collection flight over the interaction region -> DIR/collect.mcap.
+"""``lingp collect [--scenario NAME]``: the data-collection flight -> DIR/collect.mcap.
 
 Fit the force model from it with ``lingp gp fit --data DIR/collect.mcap --out model.npz``.
 """
@@ -13,16 +13,20 @@ def _run(args) -> int:
 
     from lingp_mpc_ros.experiments.collect import fly_collection
 
-    result = fly_collection(Path(args.out), args.preset, args.seed)
+    result = fly_collection(Path(args.out), args.preset, args.seed, scenario=args.scenario)
     m = result.metrics
-    print(json.dumps({"bag": str(result.bag_path), "preset": args.preset, "seed": int(args.seed),
+    print(json.dumps({"bag": str(result.bag_path), "scenario": args.scenario, "preset": args.preset, "seed": int(args.seed),
                       "duration_s": m.duration_s, "min_separation_m": m.min_separation_m,
                       "solver_failures": m.solver_failures, "wall_time_s": m.wall_time_s}))
     return 0
 
 
 def register(subparsers) -> None:
-    parser = subparsers.add_parser("collect", help="fly the data-collection sweeps in-process, write DIR/collect.mcap")
+    from lingp_mpc_ros.planning.scenarios import SCENARIOS
+
+    parser = subparsers.add_parser("collect", help="fly the data-collection flight in-process, write DIR/collect.mcap")
+    parser.add_argument("--scenario", choices=SCENARIOS, default="swap",
+                        help="swap: the sweeps over a hovering drone; a swarm scenario: that scenario, nominal LinMPC")
     parser.add_argument("--preset", choices=("paper", "realistic"), default="realistic", help="simulator downwash preset")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", required=True, metavar="DIR", help="output directory (collect.mcap goes there)")

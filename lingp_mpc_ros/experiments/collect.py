@@ -6,7 +6,7 @@ from pathlib import Path
 from typing import Optional
 
 from lingp_mpc_ros.roles.fly_params import FlyParams, load_fly_params
-from lingp_mpc_ros.experiments.plans import collect_plan
+from lingp_mpc_ros.experiments.plans import collect_plan, scenario_plan
 from lingp_mpc_ros.experiments.runner import FlightResult, run_flight
 from lingp_mpc_ros.planning import PlannerParams, load_planner_params
 
@@ -14,17 +14,22 @@ COLLECT_BAG = "collect.mcap"
 
 
 def fly_collection(out_dir: Path, preset: str = "realistic", seed: int = 0, fly: Optional[FlyParams] = None,
-                   planner: Optional[PlannerParams] = None) -> FlightResult:
-    """Fly the collection sweeps with nominal LinMPC and write ``out_dir/collect.mcap``.
+                   planner: Optional[PlannerParams] = None, scenario: str = "swap") -> FlightResult:
+    """Fly the collection flight with nominal LinMPC and write ``out_dir/collect.mcap``.
 
     Nominal LinMPC (not the PID) flies it because the force samples need the motor
-    commands (``/cfN/cmd_motors``), exactly as in the ROS graph. The lower drone hovers at
-    the swap's centre (params/planner.yaml ``swap.center_m``).
+    commands (``/cfN/cmd_motors``), exactly as in the ROS graph. For the pair ``swap`` the
+    flight is the sweeps of params/fly.yaml ``collect`` over the lower drone hovering at the
+    swap's centre (params/planner.yaml ``swap.center_m``); for a swarm scenario it is the
+    scenario itself, every drone's force against all the others (the bag names their types).
     """
     fly = fly or load_fly_params()
     planner = planner or load_planner_params()
-    plan = collect_plan(fly.collect, planner.swap.center_m, planner.control_period_s, fly.lower_drone,
-                        fly.upper_drone)
+    if scenario == "swap":
+        plan = collect_plan(fly.collect, planner.swap.center_m, planner.control_period_s, fly.lower_drone,
+                            fly.upper_drone)
+    else:
+        plan = scenario_plan(scenario, planner)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     return run_flight(plan, "linmpc", preset, seed, bag_path=out / COLLECT_BAG, fly=fly)

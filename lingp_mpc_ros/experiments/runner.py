@@ -37,6 +37,7 @@ from lingp_mpc_ros.roles.linearizer import LinearizerCore
 from lingp_mpc_ros.experiments.metrics import FlightLog, FlightMetrics, compute_metrics
 from lingp_mpc_ros.experiments.plans import FlightPlan
 from lingp_mpc_ros.gp.model import GPModel
+from lingp_mpc_ros.gp.swarm_model import SwarmForceModel
 from lingp_mpc_ros.interfaces import topics
 from lingp_mpc_ros.interfaces.command_msgs import motor_command_from_msg, motor_command_msg, position_setpoint_msg
 from lingp_mpc_ros.interfaces.fields import seconds_to_ns
@@ -69,6 +70,14 @@ class FlightResult:
     interaction_force_n: Optional[np.ndarray] = None
 
 
+def _single_component(model):
+    """A swarm model of one component as that component's GPModel (what the message carries)."""
+    if isinstance(model, SwarmForceModel) and len(model.keys) == 1:
+        (key,) = model.keys
+        return dataclasses.replace(model.components[key], model_version=model.model_version)
+    return model
+
+
 def sim_overrides(preset: str, extra: Optional[dict] = None) -> dict:
     """Overrides of params/sim.yaml for the downwash ``preset`` (the rates are params/timing.yaml's)."""
     from sim_bridge.config import deep_merge
@@ -87,6 +96,10 @@ class _Recorder:
     def __call__(self, topic: str, kind: str, msg: dict, t_s: float) -> None:
         if self.bag is not None:
             self.bag.write_object(topic, topics.TYPES[kind], msg, seconds_to_ns(t_s))
+
+    def metadata(self, name: str, values: dict) -> None:
+        if self.bag is not None:
+            self.bag.add_metadata(name, values)
 
     def close(self) -> None:
         if self.bag is not None:
@@ -145,6 +158,11 @@ def run_flight(plan: FlightPlan, controller: str, preset: str = "realistic", see
             raise ParameterError(f"{name} = {value!r} needs a GP model (--gp model.npz); got none")
     fly = fly or load_fly_params()
     mpc_params = mpc_params or load_mpc_params()
+    if plan.vehicles:
+        # A swarm scenario: the simulator flies exactly the plan's drones, of the plan's types.
+        swarm = {d: {"model": vehicle, "start_position_m": [float(v) for v in plan.tracks[d].at(0.0)[0, 0:3]]}
+                 for d, vehicle in plan.vehicles.items()}
+        sim_extra_overrides = {**(sim_extra_overrides or {}), "drones": swarm}
     cfg = load_sim_config(overrides=sim_overrides(preset, sim_extra_overrides))
     dt = cfg.control_dt_s
     if abs(mpc_params.control_period_s - dt) > 1e-12:
@@ -169,6 +187,16 @@ def run_flight(plan: FlightPlan, controller: str, preset: str = "realistic", see
     finally:
         record.close()
         sim.close()
+
+
+def _belief(mpc_params: MpcParams, vehicle: Optional[str]) -> MpcParams:
+    """``mpc_params`` with the model of vehicle type ``vehicle`` (None: params/mpc.yaml's own)."""
+    if vehicle is None:
+        return mpc_params
+    from lingp_mpc_ros.model.quad_params import quadrotor_params_for
+
+    model = quadrotor_params_for(vehicle, {"gravity_mps2": mpc_params.model.gravity_mps2})
+    return dataclasses.replace(mpc_params, model=model)
 
 
 def _make_controller(drone: str, role: str, gp_model, fly: FlyParams, mpc_params: MpcParams,
@@ -205,20 +233,30 @@ def _fly(sim, cfg, plan, roles, controller, preset, seed, gp_model, fly, mpc_par
     start = {d: tuple(tracks[d].at(0.0)[0, 0:3]) for d in names}
     state = sim.reset(Scenario(start_position_m=start, hover_start=True), seed=seed)
 
-    linearizer = LinearizerCore(fly.linearizer)
+    vehicle_types = {spec.name: spec.vehicle_type for spec in cfg.drones}
+    record.metadata("vehicles", vehicle_types)
+    linearizer = LinearizerCore(fly.linearizer, vehicle_types)
     if gp_model is not None:
-        if gp_model.model_version < 1:
-            gp_model = dataclasses.replace(gp_model, model_version=1)  # version 0 means "no model yet"
-        msg = gp_model_msg(gp_model, 0.0)
-        record(topics.GP_MODEL, "gp_model", msg, 0.0)
-        linearizer.set_model(gp_model_from_msg(msg))
+        gp_model = _single_component(gp_model)
+        if gp_model.model_version < 1:  # version 0 means "no model yet"
+            gp_model = (gp_model.with_model_version(1) if isinstance(gp_model, SwarmForceModel)
+                        else dataclasses.replace(gp_model, model_version=1))
+        if isinstance(gp_model, SwarmForceModel):
+            # Several type pairs: the GPModel message carries one component, so this model
+            # goes to the linearizer directly and the bag has no /gp/model.
+            linearizer.set_model(gp_model)
+        else:
+            msg = gp_model_msg(gp_model, 0.0)
+            record(topics.GP_MODEL, "gp_model", msg, 0.0)
+            linearizer.set_model(gp_model_from_msg(msg))
     for d in names:
         record(topics.drone_topic(d, "reference"), "reference", trajectory_reference_msg(tracks[d]), 0.0)
 
     mpcs: dict[str, DroneController] = {}
     for d in names:
         if roles[d] != "pid":
-            mpcs[d] = _make_controller(d, roles[d], gp_model, fly, mpc_params, nmpc_params)
+            belief = _belief(mpc_params, plan.vehicles.get(d))
+            mpcs[d] = _make_controller(d, roles[d], gp_model, fly, belief, nmpc_params)
     neighbours = {d: [m for m in names if m != d] for d in names}
 
     steps = int(round(plan.duration_s / dt))

@@ -8,8 +8,9 @@ is read. Drones without motor commands (e.g. flown by the onboard PID) are skipp
 
 Beliefs come from the parameter files: mass and kf from ``params/mpc.yaml`` (``model``: a
 vehicle type of params/vehicles.yaml), the lag from ``params/fly.yaml`` (``estimator.motor_tau_s``).
-A drone whose id the registry lists (e.g. ``load_vehicles().with_drones(plan.vehicles)`` for a
-mixed-type scenario) gets its own type's mass and kf instead.
+A drone whose id the registry lists gets its own type's mass and kf instead; so does a drone the
+bag itself types: the in-process runner stores every drone's vehicle type in a ``vehicles``
+Metadata record (drone -> type name), which fills in the ids the registry does not list.
 """
 
 from __future__ import annotations
@@ -142,8 +143,14 @@ def flights_from_mcap(path, belief_of: Callable[[str], Belief], motor_tau_s: flo
 
 def load_mcap(path: Path, params: Optional[FlightDataParams] = None,
               registry: Optional[VehicleRegistry] = None) -> list[FlightData]:
-    """:func:`lingp_mpc_ros.flightdata.load_flight` reader for ``.mcap`` (beliefs from params/)."""
-    return flights_from_mcap(path, *_beliefs(registry or load_vehicles()))
+    """:func:`lingp_mpc_ros.flightdata.load_flight` reader for ``.mcap`` (beliefs from params/ and
+    the bag's ``vehicles`` metadata)."""
+    from lingp_mpc_ros.bag.reader import read_metadata
+
+    registry = registry or load_vehicles()
+    typed_by_bag = read_metadata(path).get("vehicles", {})
+    registry = registry.with_drones({d: t for d, t in typed_by_bag.items() if d not in registry.drones})
+    return flights_from_mcap(path, *_beliefs(registry))
 
 
 def _register() -> None:
