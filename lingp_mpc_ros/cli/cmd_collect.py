@@ -1,6 +1,8 @@
-"""``lingp collect [--scenario NAME]``: the data-collection flight -> DIR/collect.mcap.
+"""``lingp collect [--scenario NAME]``: the data-collection flights -> DIR/collect.mcap (and, for a
+scenario of mixed vehicle types, one pair-sweep bag per ordered type pair).
 
-Fit the force model from it with ``lingp gp fit --data DIR/collect.mcap --out model.npz``.
+Fit the force model with ``lingp gp fit --flight BAG --flight BAG ... --out model.npz``, one
+``--flight`` per bag the JSON lists (``--data DIR/collect.mcap`` for a single bag).
 """
 
 from __future__ import annotations
@@ -13,20 +15,24 @@ def _run(args) -> int:
 
     from lingp_mpc_ros.experiments.collect import fly_collection
 
-    result = fly_collection(Path(args.out), args.preset, args.seed, scenario=args.scenario)
-    m = result.metrics
-    print(json.dumps({"bag": str(result.bag_path), "scenario": args.scenario, "preset": args.preset, "seed": int(args.seed),
-                      "duration_s": m.duration_s, "min_separation_m": m.min_separation_m,
-                      "solver_failures": m.solver_failures, "wall_time_s": m.wall_time_s}))
+    results = fly_collection(Path(args.out), args.preset, args.seed, scenario=args.scenario)
+    metrics = [r.metrics for r in results.values()]
+    print(json.dumps({"bag": str(next(iter(results))), "bags": [str(b) for b in results], "scenario": args.scenario,
+                      "preset": args.preset, "seed": int(args.seed),
+                      "duration_s": sum(m.duration_s for m in metrics),
+                      "min_separation_m": min(m.min_separation_m for m in metrics),
+                      "solver_failures": sum(m.solver_failures for m in metrics),
+                      "wall_time_s": sum(m.wall_time_s for m in metrics)}))
     return 0
 
 
 def register(subparsers) -> None:
     from lingp_mpc_ros.planning.scenarios import SCENARIOS
 
-    parser = subparsers.add_parser("collect", help="fly the data-collection flight in-process, write DIR/collect.mcap")
+    parser = subparsers.add_parser("collect", help="fly the data-collection flights in-process, write DIR/collect*.mcap")
     parser.add_argument("--scenario", choices=SCENARIOS, default="swap",
-                        help="swap: the sweeps over a hovering drone; a swarm scenario: that scenario, nominal LinMPC")
+                        help="swap: the sweeps over a hovering drone; a swarm scenario: that scenario (plus pair "
+                             "sweeps per ordered vehicle-type pair if it mixes types), nominal LinMPC")
     parser.add_argument("--preset", choices=("paper", "realistic"), default="realistic", help="simulator downwash preset")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", required=True, metavar="DIR", help="output directory (collect.mcap goes there)")

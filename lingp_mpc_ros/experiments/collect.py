@@ -1,38 +1,60 @@
-"""The data-collection flight and the GP fit from its bag (what ``lingp collect`` and the tests use)."""
+"""The data-collection flights and the GP fit from a bag (what ``lingp collect`` and the tests use)."""
 
 from __future__ import annotations
 
+import dataclasses
+import itertools
 from pathlib import Path
 from typing import Optional
 
 from lingp_mpc_ros.roles.fly_params import FlyParams, load_fly_params
-from lingp_mpc_ros.experiments.plans import collect_plan, scenario_plan
+from lingp_mpc_ros.experiments.plans import FlightPlan, collect_plan, scenario_plan
 from lingp_mpc_ros.experiments.runner import FlightResult, run_flight
 from lingp_mpc_ros.planning import PlannerParams, load_planner_params
 
 COLLECT_BAG = "collect.mcap"
 
 
-def fly_collection(out_dir: Path, preset: str = "realistic", seed: int = 0, fly: Optional[FlyParams] = None,
-                   planner: Optional[PlannerParams] = None, scenario: str = "swap") -> FlightResult:
-    """Fly the collection flight with nominal LinMPC and write ``out_dir/collect.mcap``.
+def collection_plans(scenario: str, fly: FlyParams, planner: PlannerParams) -> dict[str, FlightPlan]:
+    """The flights of ``lingp collect --scenario``, by bag name.
 
-    Nominal LinMPC (not the PID) flies it because the force samples need the motor
-    commands (``/cfN/cmd_motors``), exactly as in the ROS graph. For the pair ``swap`` the
-    flight is the sweeps of params/fly.yaml ``collect`` over the lower drone hovering at the
-    swap's centre (params/planner.yaml ``swap.center_m``); for a swarm scenario it is the
-    scenario itself, every drone's force against all the others (the bag names their types).
+    ``swap``: the sweeps of params/fly.yaml ``collect`` of the upper drone over the lower one
+    hovering at the swap's centre (params/planner.yaml ``swap.center_m``). A swarm scenario:
+    the scenario itself, and, when it mixes vehicle types, the same sweeps for every ordered
+    pair of its types (``collect_<receiver>_under_<source>.mcap``). Why the sweeps: in the
+    scenario the lowest drone always has all the others above it at once, so its data fix only
+    the sum of the pairs' forces, not each type pair's share (measured on swap_sls: two
+    components cancelling at +0.52 and -0.57 N, and a LinGP flight worse than nominal); a pair
+    sweep shows one pair alone.
+    """
+    sweep = collect_plan(fly.collect, planner.swap.center_m, planner.control_period_s, fly.lower_drone, fly.upper_drone)
+    if scenario == "swap":
+        return {COLLECT_BAG: sweep}
+    plan = scenario_plan(scenario, planner)
+    plans = {COLLECT_BAG: plan}
+    types = sorted(set(plan.vehicles.values()))
+    if len(types) > 1:
+        for receiver, source in itertools.product(types, types):
+            plans[f"collect_{receiver}_under_{source}.mcap"] = dataclasses.replace(
+                sweep, vehicles={fly.lower_drone: receiver, fly.upper_drone: source})
+    return plans
+
+
+def fly_collection(out_dir: Path, preset: str = "realistic", seed: int = 0, fly: Optional[FlyParams] = None,
+                   planner: Optional[PlannerParams] = None, scenario: str = "swap") -> dict[Path, FlightResult]:
+    """Fly the collection flights (:func:`collection_plans`) with nominal LinMPC into ``out_dir``.
+
+    Nominal LinMPC (not the PID) flies them because the force samples need the motor
+    commands (``/cfN/cmd_motors``), exactly as in the ROS graph. Returns bag path -> result;
+    every bag is one flight (``lingp gp fit --flight BAG --flight BAG ...``), and names its
+    drones' vehicle types.
     """
     fly = fly or load_fly_params()
     planner = planner or load_planner_params()
-    if scenario == "swap":
-        plan = collect_plan(fly.collect, planner.swap.center_m, planner.control_period_s, fly.lower_drone,
-                            fly.upper_drone)
-    else:
-        plan = scenario_plan(scenario, planner)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    return run_flight(plan, "linmpc", preset, seed, bag_path=out / COLLECT_BAG, fly=fly)
+    return {out / name: run_flight(plan, "linmpc", preset, seed, bag_path=out / name, fly=fly)
+            for name, plan in collection_plans(scenario, fly, planner).items()}
 
 
 def fit_from_bag(bag_path: Path, params_file: str = "gp.yaml"):

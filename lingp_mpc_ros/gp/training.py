@@ -31,7 +31,9 @@ from lingp_mpc_ros.gp.swarm_model import SwarmForceModel
 
 def flight_label(paths: Sequence[str]) -> str:
     """A flight's name from its files: the stems without drone ids (``dc19_..._cf50_04.csv`` -> ``dc19_..._04``)."""
-    stems = sorted({re.sub(r"_?cf\d+", "", Path(p).stem, flags=re.IGNORECASE) or Path(p).stem for p in paths})
+    # A drone id is "cf" and digits at the end of the stem or before "_<digits>" (Neural-Swarm's
+    # names); a vehicle type such as cf21_parrot or cf2x in a file name stays.
+    stems = sorted({re.sub(r"_?cf\d+(?=_\d|$)", "", Path(p).stem, flags=re.IGNORECASE) or Path(p).stem for p in paths})
     return "+".join(stems)
 
 

@@ -75,3 +75,25 @@ def test_a_mixed_scenario_flies_each_drone_as_its_own_type(tmp_path):
     assert run["min_separation_m"] >= load_mpc_params().constraints.min_separation_m
     planner = load_planner_params()
     assert run["dz_m"] == planner.scenarios.swap_sls.dz_m
+
+
+def test_a_mixed_scenario_is_collected_with_a_sweep_per_ordered_type_pair():
+    from lingp_mpc_ros.experiments.collect import COLLECT_BAG, collection_plans
+    from lingp_mpc_ros.roles.fly_params import load_fly_params
+
+    fly, planner = load_fly_params(), load_planner_params()
+    assert list(collection_plans("swap_sss", fly, planner)) == [COLLECT_BAG]  # one type: the scenario suffices
+    assert list(collection_plans("swap", fly, planner)) == [COLLECT_BAG]
+    plans = collection_plans("swap_sls", fly, planner)
+    assert plans[COLLECT_BAG].vehicles == {"cf1": "cf2x", "cf2": "cf21_parrot", "cf3": "cf2x"}
+    sweeps = {name: plan.vehicles for name, plan in plans.items() if name != COLLECT_BAG}
+    types = ("cf21_parrot", "cf2x")
+    assert sweeps == {f"collect_{r}_under_{s}.mcap": {fly.lower_drone: r, fly.upper_drone: s}
+                      for r in types for s in types}
+    # Each sweep is today's pair sweep: the lower drone hovers, the upper one passes over it.
+    for name in sweeps:
+        tracks = plans[name].tracks
+        lower = tracks[fly.lower_drone].points[:, 0:3]
+        upper = tracks[fly.upper_drone].points[:, 0:3]
+        assert float(lower.max(axis=0)[2] - lower.min(axis=0)[2]) == 0.0
+        assert float((upper[:, 2] - lower[:, 2]).min()) > 0.0

@@ -85,3 +85,12 @@ def test_bad_flights_one_line_nonzero_nothing_written(real_data_dir, tmp_path, c
     assert len(err.strip().splitlines()) == 1, err
     for text in expected:
         assert text in err, (text, err)
+
+
+def test_flight_labels_drop_drone_ids_but_keep_vehicle_types():
+    from lingp_mpc_ros.gp.training import flight_label
+
+    assert flight_label(["dc19_random_walk_small_small_cf50_04.csv", "x/dc19_random_walk_small_small_cf51_04.csv"]) \
+        == "dc19_random_walk_small_small_04"
+    assert flight_label(["dc20_random_walk_sss_00_cf52.csv"]) == "dc20_random_walk_sss_00"
+    assert flight_label(["out/collect_cf2x_under_cf21_parrot.mcap"]) == "collect_cf2x_under_cf21_parrot"
