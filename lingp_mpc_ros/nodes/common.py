@@ -403,6 +403,15 @@ def run_node(make_node: Callable[[], Node], args: Sequence[str] | None = None, d
 INTERRUPTED_EXIT_CODE = 130
 
 
+def close_nodes(nodes: Sequence[Node]) -> None:
+    """Close (a node's own ``close()``, e.g. the recorder's bag) and destroy ``nodes``, last first."""
+    for node in reversed(nodes):
+        close = getattr(node, "close", None)
+        if close is not None:
+            close()
+        node.destroy_node()
+
+
 def run_nodes(make_nodes: Sequence[Callable[[], Node]], args: Sequence[str] | None = None,
               drain_on_stop_s: float = 0.0) -> int:
     """Create nodes in one process, spin them until SIGINT/SIGTERM, then let them finish cleanly.
@@ -450,11 +459,7 @@ def run_nodes(make_nodes: Sequence[Callable[[], Node]], args: Sequence[str] | No
             print(f"{os.path.basename(sys.argv[0]) or 'node'}: error: {exc}", file=sys.stderr)
             code = 2
         finally:
-            for node in reversed(nodes):
-                close = getattr(node, "close", None)
-                if close is not None:
-                    close()
-                node.destroy_node()
+            close_nodes(nodes)
             rclpy.try_shutdown()
     if code == 0 and any(hasattr(n, "exit_code") for n in nodes):
         code = finished() if finished() is not None else INTERRUPTED_EXIT_CODE

@@ -16,7 +16,7 @@ from rclpy.node import Node
 
 from lingp_mpc_ros.bag import BagWriter
 from lingp_mpc_ros.errors import ParameterError
-from lingp_mpc_ros.nodes.common import declare_parameters
+from lingp_mpc_ros.nodes.common import close_nodes, declare_parameters
 from lingp_mpc_ros.params import flatten, node_params
 from tests.harness import next_domain_id
 
@@ -43,11 +43,7 @@ def ros(tmp_path, monkeypatch):
     rclpy.init(domain_id=next_domain_id())
     nodes: list[Node] = []
     yield nodes
-    for node in reversed(nodes):
-        close = getattr(node, "close", None)
-        if close is not None:
-            close()
-        node.destroy_node()
+    close_nodes(nodes)
     rclpy.try_shutdown()
 
 
