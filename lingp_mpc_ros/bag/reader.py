@@ -51,6 +51,8 @@ class BagInfo:
     end_ns: int | None = None
     complete: bool = False
     problem: str = ""
+    #: Metadata records, name -> string map (a later record of a name wins).
+    metadata: dict[str, dict[str, str]] = field(default_factory=dict)
 
     @property
     def duration_s(self) -> float:
@@ -107,6 +109,8 @@ def read_messages(path: str | os.PathLike, topics: Iterable[str] | None = None, 
     for record in _iter_records(path, status):
         if isinstance(record, Schema):
             schemas[record.id] = record
+        elif isinstance(record, Metadata):
+            status.metadata[record.name] = dict(record.metadata)
         elif isinstance(record, Channel):
             channels[record.id] = record
             schema = schemas.get(record.schema_id)
@@ -133,14 +137,8 @@ def read_messages(path: str | os.PathLike, topics: Iterable[str] | None = None, 
 
 
 def read_metadata(path: str | os.PathLike) -> dict[str, dict[str, str]]:
-    """The bag's Metadata records, name -> string map (a later record of a name wins)."""
-    path = Path(path)
-    _check_header(path)
-    out: dict[str, dict[str, str]] = {}
-    for record in _iter_records(path, BagInfo(path=path)):
-        if isinstance(record, Metadata):
-            out[record.name] = dict(record.metadata)
-    return out
+    """The bag's Metadata records, name -> string map (:attr:`BagInfo.metadata`)."""
+    return bag_info(path).metadata
 
 
 def bag_info(path: str | os.PathLike) -> BagInfo:

@@ -16,7 +16,7 @@ Metadata record (drone -> type name), which fills in the ids the registry does n
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Callable, Optional
+from typing import TYPE_CHECKING, Callable, Optional
 
 import numpy as np
 
@@ -27,6 +27,9 @@ from lingp_mpc_ros.flightdata.thrust_models import first_order_lag
 from lingp_mpc_ros.model.quad_params import quadrotor_params_for, quadrotor_params_from_mapping
 from lingp_mpc_ros.params import node_params
 from lingp_mpc_ros.vehicles import VehicleRegistry, load_vehicles
+
+if TYPE_CHECKING:
+    from lingp_mpc_ros.bag.reader import BagInfo
 
 
 def commanded_rotor_sq_at(t_s: np.ndarray, cmd_t_s: np.ndarray, cmd_u_sq: np.ndarray,
@@ -90,25 +93,22 @@ def _beliefs(registry: VehicleRegistry) -> tuple[Callable[[str], Belief], float]
     return belief_of, float(est.get("motor_tau_s", 0.0))
 
 
-def _topics(path) -> list[str]:
-    """Per-drone topics /cfN/<kind> in the bag (read from its summary when complete)."""
-    from lingp_mpc_ros.bag.reader import bag_info
-
-    return [t for t in bag_info(path).topics if len(t.strip("/").split("/")) == 2]
-
-
-def flights_from_mcap(path, belief_of: Callable[[str], Belief], motor_tau_s: float) -> list[FlightData]:
+def flights_from_mcap(path, belief_of: Callable[[str], Belief], motor_tau_s: float,
+                      info: Optional[BagInfo] = None) -> list[FlightData]:
     """One :class:`FlightData` per drone that has both odometry and motor commands.
 
-    ``belief_of(drone)`` gives the drone's believed mass (kg), kf (N/(rad/s)^2) and type name.
+    ``belief_of(drone)`` gives the drone's believed mass (kg), kf (N/(rad/s)^2) and type name;
+    ``info`` is the bag's :func:`~lingp_mpc_ros.bag.reader.bag_info` if the caller has it.
     """
-    from lingp_mpc_ros.bag.reader import decode_messages, read_messages
+    from lingp_mpc_ros.bag.reader import bag_info, decode_messages, read_messages
     from lingp_mpc_ros.interfaces.command_msgs import motor_command_from_msg
     from lingp_mpc_ros.interfaces.state_msgs import odometry_from_msg
 
     odom: dict[str, list] = {}
     cmds: dict[str, list] = {}
-    wanted = [t for t in _topics(path) if t.endswith("/odom") or t.endswith("/cmd_motors")]
+    info = info or bag_info(path)
+    # Per-drone topics /cfN/<kind>: odometry and motor commands.
+    wanted = [t for t in info.topics if len(t.strip("/").split("/")) == 2 and t.endswith(("/odom", "/cmd_motors"))]
     for bag_msg, msg in decode_messages(read_messages(path, topics=wanted)):
         drone, kind = bag_msg.topic.strip("/").split("/")
         if kind == "odom":
@@ -145,12 +145,13 @@ def load_mcap(path: Path, params: Optional[FlightDataParams] = None,
               registry: Optional[VehicleRegistry] = None) -> list[FlightData]:
     """:func:`lingp_mpc_ros.flightdata.load_flight` reader for ``.mcap`` (beliefs from params/ and
     the bag's ``vehicles`` metadata)."""
-    from lingp_mpc_ros.bag.reader import read_metadata
+    from lingp_mpc_ros.bag.reader import bag_info
 
+    info = bag_info(path)  # one pass for the topics and the vehicle types
     registry = registry or load_vehicles()
-    typed_by_bag = read_metadata(path).get("vehicles", {})
+    typed_by_bag = info.metadata.get("vehicles", {})
     registry = registry.with_drones({d: t for d, t in typed_by_bag.items() if d not in registry.drones})
-    return flights_from_mcap(path, *_beliefs(registry))
+    return flights_from_mcap(path, *_beliefs(registry), info=info)
 
 
 def _register() -> None:
