@@ -25,12 +25,12 @@ def _run(args) -> int:
     from lingp_mpc_ros.experiments.runner import run_flight
     from lingp_mpc_ros.gp.swarm_model import SwarmForceModel
     from lingp_mpc_ros.planning import load_planner_params
+    from lingp_mpc_ros.planning.scenarios import scenario_dz_m
 
     fly = load_fly_params()
     planner = load_planner_params()
     plan = scenario_plan(args.scenario, planner, args.dz, fly.lower_drone, fly.upper_drone)
-    dz_m = args.dz if args.dz is not None else (
-        planner.swap.dz_m if args.scenario == "swap" else getattr(planner.scenarios, args.scenario).dz_m)
+    dz_m = scenario_dz_m(args.scenario, planner) if args.dz is None else args.dz
     model = SwarmForceModel.load(args.gp) if args.gp else None
     out = Path(args.out) if args.out else Path("runs") / time.strftime("fly-%Y%m%d-%H%M%S")
     bag = out / "fly.mcap"

@@ -8,8 +8,8 @@ import numpy as np
 
 from lingp_mpc_ros.roles.fly_params import CollectParams
 from lingp_mpc_ros.interfaces.reference_msgs import ReferenceTrack
-from lingp_mpc_ros.errors import ParameterError
-from lingp_mpc_ros.planning import SCENARIOS, MinJerkSegment, PiecewiseTrajectory, PlannerParams, plan_scenario, plan_swap
+from lingp_mpc_ros.planning import MinJerkSegment, PiecewiseTrajectory, PlannerParams, plan_scenario, plan_swap
+from lingp_mpc_ros.planning.scenarios import scenario_dz_m
 
 
 @dataclasses.dataclass(frozen=True)
@@ -58,20 +58,14 @@ def swap_plan(planner: PlannerParams, dz_m: float, lower: str, upper: str) -> Fl
 
 def scenario_plan(name: str, planner: PlannerParams, dz_m: float | None = None, lower: str = "cf1",
                   upper: str = "cf2") -> FlightPlan:
-    """The swarm scenario ``name`` (:data:`~lingp_mpc_ros.planning.SCENARIOS`) as reference tracks.
+    """Scenario ``name`` (:data:`~lingp_mpc_ros.planning.SCENARIOS`) as reference tracks.
 
     ``dz_m`` (m) replaces the scenario's height step (``swap.dz_m`` for the pair swap, whose
     drones are ``lower`` and ``upper``; ``dz_m`` of a stacked swap or of ``k_over_one``).
     """
-    if name not in SCENARIOS:
-        raise ParameterError(f"scenario = {name!r}: expected one of {SCENARIOS}")
     if name == "swap":
-        return swap_plan(planner, planner.swap.dz_m if dz_m is None else dz_m, lower, upper)
-    if dz_m is not None:
-        scenarios = planner.scenarios
-        planner = dataclasses.replace(planner, scenarios=dataclasses.replace(
-            scenarios, **{name: dataclasses.replace(getattr(scenarios, name), dz_m=float(dz_m))}))
-    plan = plan_scenario(name, planner)
+        return swap_plan(planner, scenario_dz_m(name, planner) if dz_m is None else dz_m, lower, upper)
+    plan = plan_scenario(name, planner, dz_m)
     dt = planner.control_period_s
     return FlightPlan(name, {d: _track(traj, dt) for d, traj in plan.trajectories.items()}, plan.duration_s,
                       plan.metric_window_s, dict(plan.vehicles))

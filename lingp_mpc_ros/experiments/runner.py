@@ -238,14 +238,14 @@ def _fly(sim, cfg, plan, roles, controller, preset, seed, gp_model, fly, mpc_par
     linearizer = LinearizerCore(fly.linearizer, vehicle_types)
     if gp_model is not None:
         gp_model = _single_component(gp_model)
-        if gp_model.model_version < 1:  # version 0 means "no model yet"
-            gp_model = (gp_model.with_model_version(1) if isinstance(gp_model, SwarmForceModel)
-                        else dataclasses.replace(gp_model, model_version=1))
+        version = max(int(gp_model.model_version), 1)  # version 0 means "no model yet"
         if isinstance(gp_model, SwarmForceModel):
             # Several type pairs: the GPModel message carries one component, so this model
             # goes to the linearizer directly and the bag has no /gp/model.
+            gp_model = gp_model.with_model_version(version)
             linearizer.set_model(gp_model)
         else:
+            gp_model = dataclasses.replace(gp_model, model_version=version)
             msg = gp_model_msg(gp_model, 0.0)
             record(topics.GP_MODEL, "gp_model", msg, 0.0)
             linearizer.set_model(gp_model_from_msg(msg))

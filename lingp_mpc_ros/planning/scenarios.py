@@ -29,7 +29,6 @@ import numpy as np
 from lingp_mpc_ros.errors import ParameterError
 from lingp_mpc_ros.planning.min_jerk import MinJerkSegment, PiecewiseTrajectory
 from lingp_mpc_ros.planning.planner_params import KOverOneParams, PlannerParams, StackedSwapParams
-from lingp_mpc_ros.planning.swap import plan_swap
 
 
 @dataclasses.dataclass(frozen=True)
@@ -41,8 +40,7 @@ class ScenarioPlan:
     trajectories
         Drone name -> its trajectory (m, world), bottom to top.
     vehicles
-        Drone name -> vehicle type (a name of params/vehicles.yaml); empty: the simulator
-        configuration's types.
+        Drone name -> vehicle type (a name of params/vehicles.yaml).
     metric_window_s
         (start, end) sim time (s) over which tracking metrics are taken: the move and the final hold.
     """
@@ -104,23 +102,29 @@ def plan_k_over_one(params: KOverOneParams) -> ScenarioPlan:
     return ScenarioPlan(trajectories, vehicles, (params.hold_before_s, end))
 
 
-#: Scenario names, for ``--scenario`` and the mission node.
-SCENARIOS = ("swap", "swap_sss", "swap_sls", "k_over_one")
+#: The swarm scenarios (:func:`plan_scenario`); with the paper's pair ``swap``
+#: (:func:`~lingp_mpc_ros.planning.swap.plan_swap`) the names ``--scenario`` takes.
+SWARM_SCENARIOS = ("swap_sss", "swap_sls", "k_over_one")
+SCENARIOS = ("swap",) + SWARM_SCENARIOS
 
 
-def plan_scenario(name: str, planner: PlannerParams) -> ScenarioPlan:
-    """The scenario ``name`` (one of :data:`SCENARIOS`) with ``planner``'s parameters.
+def _swarm_params(name: str, planner: PlannerParams) -> StackedSwapParams | KOverOneParams:
+    if name not in SWARM_SCENARIOS:
+        raise ParameterError(f"scenario = {name!r}: expected one of {SWARM_SCENARIOS}")
+    return getattr(planner.scenarios, name)
 
-    ``swap`` is the paper's pair swap (:func:`~lingp_mpc_ros.planning.swap.plan_swap`): its
-    vehicles are the simulator configuration's (an empty ``vehicles`` mapping).
-    """
-    if name == "swap":
-        plan = plan_swap(planner.swap, 0.0)
-        swap = planner.swap
-        return ScenarioPlan({"cf1": plan.lower, "cf2": plan.upper}, {},
-                            (swap.hold_before_s, swap.hold_before_s + swap.duration_s + swap.hold_after_s))
-    if name in ("swap_sss", "swap_sls"):
-        return plan_stacked_swap(getattr(planner.scenarios, name))
-    if name == "k_over_one":
-        return plan_k_over_one(planner.scenarios.k_over_one)
-    raise ParameterError(f"scenario = {name!r}: expected one of {SCENARIOS}")
+
+def scenario_dz_m(name: str, planner: PlannerParams) -> float:
+    """The height step (m) of scenario ``name`` in ``planner``: ``swap.dz_m`` for the pair swap."""
+    return planner.swap.dz_m if name == "swap" else _swarm_params(name, planner).dz_m
+
+
+def plan_scenario(name: str, planner: PlannerParams, dz_m: float | None = None) -> ScenarioPlan:
+    """The swarm scenario ``name`` (one of :data:`SWARM_SCENARIOS`) with ``planner``'s parameters,
+    its height step replaced by ``dz_m`` (m) if given."""
+    params = _swarm_params(name, planner)
+    if dz_m is not None:
+        params = dataclasses.replace(params, dz_m=float(dz_m))
+    if isinstance(params, KOverOneParams):
+        return plan_k_over_one(params)
+    return plan_stacked_swap(params)

@@ -71,18 +71,19 @@ def test_k_over_one_brings_every_crossing_drone_over_the_hovering_one_at_once():
     np.testing.assert_allclose(np.diff(headings), np.pi / 3, atol=1e-12)
 
 
-def test_pair_swap_is_the_papers_swap():
-    plan = plan_scenario("swap", PLANNER)
-    assert plan.vehicles == {}
-    swap = PLANNER.swap
-    lower, upper = (plan.trajectories[d].sample(0.01).as_array() for d in ("cf1", "cf2"))
-    np.testing.assert_allclose(upper[:, 2] - lower[:, 2], swap.dz_m, atol=1e-12)
-    np.testing.assert_allclose(np.linalg.norm(lower[0, 0:2] - upper[0, 0:2]), swap.separation_m, atol=1e-12)
+def test_a_given_height_step_replaces_the_scenarios():
+    params = PLANNER.scenarios.swap_sss
+    plan = plan_scenario("swap_sss", PLANNER, dz_m=0.4)
+    t_mid = params.hold_before_s + 0.5 * params.duration_s
+    heights = [position(traj, t_mid)[2] for traj in plan.trajectories.values()]
+    np.testing.assert_allclose(np.diff(heights), 0.4, atol=1e-9)
 
 
 def test_bad_scenario_input_names_the_field():
     with pytest.raises(ParameterError, match="scenario = 'swap_xyz'"):
         plan_scenario("swap_xyz", PLANNER)
+    with pytest.raises(ParameterError, match="scenario = 'swap'"):
+        plan_scenario("swap", PLANNER)  # the pair swap is planning.swap.plan_swap
     assert set(SCENARIOS) == {"swap", "swap_sss", "swap_sls", "k_over_one"}
     with pytest.raises(ParameterError, match="StackedSwapParams.vehicles"):
         StackedSwapParams(vehicles=("cf2x",))
