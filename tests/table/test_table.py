@@ -15,8 +15,9 @@ from lingp_mpc_ros.experiments.table import ROWS
 from lingp_mpc_ros.experiments.table_params import load_table_params, table_params_from_mapping
 from lingp_mpc_ros.planning import load_planner_params
 
-# The CI budget: 1 seed, 2 episodes, two columns (the full --quick has all four; the code path
-# per column is the same). dz 0.3 is in it for the oracle check.
+# The CI budget: 1 seed, 2 episodes, one column, dz 0.3 for the oracle check (the full --quick has
+# all four; each column runs the same code: every row's swap at its dz). A second column cost
+# 7 more flights, half of the fast loop's longest module.
 QUICK_YAML = """
 /table:
   ros__parameters:
@@ -24,7 +25,7 @@ QUICK_YAML = """
     quick:
       n_seeds: 1
       n_episodes: 2
-      dz_m: [0.3, 0.2]
+      dz_m: [0.3]
 """
 
 
@@ -42,7 +43,7 @@ def test_quick_run_writes_every_row_and_column(quick_run):
     data = json.loads((quick_run / "table1.json").read_text())
     assert set(data["rows"]) == {spec.key for spec in ROWS}
     for key, row in data["rows"].items():
-        assert set(row["columns"]) == {"0.3", "0.2"}, key
+        assert set(row["columns"]) == {"0.3"}, key
         for cell in row["columns"].values():
             assert cell["n_seeds"] == 1 and np.isfinite(cell["mean"]) and cell["mean"] > 0
             assert cell["std"] == 0.0  # one seed
