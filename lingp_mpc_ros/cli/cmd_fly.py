@@ -34,9 +34,10 @@ def _run(args) -> int:
     model = SwarmForceModel.load(args.gp) if args.gp else None
     out = Path(args.out) if args.out else Path("runs") / time.strftime("fly-%Y%m%d-%H%M%S")
     bag = out / "fly.mcap"
-    result = run_flight(plan, args.controller, args.preset, args.seed, gp_model=model, bag_path=bag, fly=fly)
+    result = run_flight(plan, args.controller, args.preset, args.seed, gp_model=model, bag_path=bag, fly=fly,
+                        linmpc_factory=_linmpc_factory(args.backend))
     summary = {"controller": args.controller, "preset": args.preset, "dz_m": float(dz_m), "seed": int(args.seed),
-               "gp": args.gp, "bag": str(bag), **result.metrics.to_dict(), "scenario": args.scenario}
+               "gp": args.gp, "backend": args.backend, "bag": str(bag), **result.metrics.to_dict(), "scenario": args.scenario}
     if args.json:
         print(json.dumps(summary))
     else:
@@ -46,6 +47,19 @@ def _run(args) -> int:
             value = summary[key]
             print(f"  {key:<20} {value:.6g}" if isinstance(value, float) else f"  {key:<20} {value}")
     return 0
+
+
+def _linmpc_factory(backend):
+    """The LinMPC constructor for ``--backend`` (None: params/mpc.yaml's backend)."""
+    if backend is None:
+        return None
+    if backend == "c":
+        from lingp_mpc_ros.onchip.host import CLinMpcController
+
+        return lambda drone, params: CLinMpcController(params)
+    from lingp_mpc_ros.control import LinMpcController
+
+    return lambda drone, params: LinMpcController(params, backend=backend)
 
 
 def register(subparsers) -> None:
@@ -61,6 +75,9 @@ def register(subparsers) -> None:
     parser.add_argument("--preset", choices=("paper", "realistic"), default="realistic", help="simulator downwash preset")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--gp", default=None, metavar="MODEL.npz", help="GP force model (required for linmpc_lingp)")
+    parser.add_argument("--backend", choices=("admm", "osqp", "c"), default=None,
+                        help="QP solver of the LinMPC controllers: admm, osqp, or c (the exported C step built for "
+                             "the host, `lingp export c`); default: params/mpc.yaml's backend")
     parser.add_argument("--json", action="store_true", help="print one JSON object with the metrics")
     parser.add_argument("--out", default=None, metavar="DIR", help="output directory for fly.mcap (default runs/fly-<time>)")
     parser.set_defaults(func=_run)

@@ -22,7 +22,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from pathlib import Path
-from typing import Optional
+from typing import Callable, Optional
 
 import numpy as np
 
@@ -111,7 +111,8 @@ def run_flight(plan: FlightPlan, controller: str, preset: str = "realistic", see
                fly: Optional[FlyParams] = None, mpc_params: Optional[MpcParams] = None,
                sim_extra_overrides: Optional[dict] = None, upper_controller: Optional[str] = None,
                nmpc_params: Optional[NmpcParams] = None,
-               estimator: Optional[ForceEstimatorCore] = None) -> FlightResult:
+               estimator: Optional[ForceEstimatorCore] = None,
+               linmpc_factory: Optional[Callable[[str, MpcParams], object]] = None) -> FlightResult:
     """Fly ``plan`` in the simulator with ``controller`` and return its metrics.
 
     Parameters
@@ -145,6 +146,10 @@ def run_flight(plan: FlightPlan, controller: str, preset: str = "realistic", see
         If given, fed with every ``/cfN/odom``, ``/cfN/cmd_motors`` and ``/cfN/pose`` message
         of the flight exactly as the ``gp_force_estimator`` node is, so that
         ``estimator.samples()`` gives the flight's interaction samples.
+    linmpc_factory
+        ``(drone, mpc_params) -> controller`` for the ``linmpc``/``linmpc_lingp``/``oracle``
+        roles instead of :class:`LinMpcController` (e.g. the C step,
+        :class:`~lingp_mpc_ros.onchip.host.CLinMpcController`); same ``step`` interface.
     """
     from sim_bridge.commands import MotorCommand, SetpointCommand
     from sim_bridge.config import load_sim_config
@@ -183,7 +188,7 @@ def run_flight(plan: FlightPlan, controller: str, preset: str = "realistic", see
     try:
         roles = {d: (controller if d == fly.lower_drone else upper_controller) for d in names}
         return _fly(sim, cfg, plan, roles, controller, preset, seed, gp_model, fly, mpc_params, nmpc_params,
-                    estimator, record, bag_path, MotorCommand, SetpointCommand, Scenario)
+                    estimator, record, bag_path, MotorCommand, SetpointCommand, Scenario, linmpc_factory)
     finally:
         record.close()
         sim.close()
@@ -200,7 +205,7 @@ def _belief(mpc_params: MpcParams, vehicle: Optional[str]) -> MpcParams:
 
 
 def _make_controller(drone: str, role: str, gp_model, fly: FlyParams, mpc_params: MpcParams,
-                     nmpc_params: Optional[NmpcParams]) -> DroneController:
+                     nmpc_params: Optional[NmpcParams], linmpc_factory=None) -> DroneController:
     """The DroneController of one drone for ``role`` (not ``pid``)."""
     if role in ("mpc_lingp", "mpc_fullgp"):
         from lingp_mpc_ros.control.nmpc import NonlinearMpcController
@@ -210,7 +215,7 @@ def _make_controller(drone: str, role: str, gp_model, fly: FlyParams, mpc_params
                                       force_model=gp_model if variant == "fullgp" else None)
         # FullGP evaluates its own GP along the horizon: the LinGP stream is not its input.
         return DroneController(drone, core, "linmpc_lingp" if variant == "lingp" else "linmpc", fly.controller)
-    core = LinMpcController(mpc_params)
+    core = LinMpcController(mpc_params) if linmpc_factory is None else linmpc_factory(drone, mpc_params)
     return DroneController(drone, core, "linmpc" if role == "linmpc" else "linmpc_lingp", fly.controller)
 
 
@@ -225,7 +230,7 @@ def _oracle_lingp(t_s: float, drone: str, neighbours: list[str], force_n: np.nda
 
 
 def _fly(sim, cfg, plan, roles, controller, preset, seed, gp_model, fly, mpc_params, nmpc_params, estimator, record,
-         bag_path, MotorCommand, SetpointCommand, Scenario) -> FlightResult:
+         bag_path, MotorCommand, SetpointCommand, Scenario, linmpc_factory) -> FlightResult:
     names = cfg.drone_names
     n = len(names)
     dt = cfg.control_dt_s
@@ -256,7 +261,7 @@ def _fly(sim, cfg, plan, roles, controller, preset, seed, gp_model, fly, mpc_par
     for d in names:
         if roles[d] != "pid":
             belief = _belief(mpc_params, plan.vehicles.get(d))
-            mpcs[d] = _make_controller(d, roles[d], gp_model, fly, belief, nmpc_params)
+            mpcs[d] = _make_controller(d, roles[d], gp_model, fly, belief, nmpc_params, linmpc_factory)
     neighbours = {d: [m for m in names if m != d] for d in names}
 
     steps = int(round(plan.duration_s / dt))
