@@ -107,7 +107,7 @@ def config_header(problem: MpcProblem, max_neighbours: int) -> str:
         "LINGP_K_MAX": str(max_neighbours),
         "LINGP_CONTROL_PERIOD_S": _c_float(p.control_period_s),
         "LINGP_U_HOVER_SQ": _c_float(problem.u_hover_sq),
-        "LINGP_KF_N_PER_RADPS2": _c_float(quad.kf_n_per_radps2),
+        "LINGP_GRAVITY_MPS2": _c_float(quad.gravity_mps2),
         "LINGP_U_LO": _c_float(problem.u_lo),
         "LINGP_U_HI": _c_float(problem.u_hi),
         "LINGP_TILT_MAX": _c_float(problem.tilt_max_rad),
