@@ -32,9 +32,12 @@ from lingp_mpc_ros.onchip.host import CStep, build_host_library, require_tool, s
 from lingp_mpc_ros.onchip.onchip_params import OnchipParams
 from lingp_mpc_ros.onchip.record import RecordedSteps
 
-#: The issue's target flags (Cortex-M4F, single-precision FPU, hard-float ABI).
+#: The issue's target flags (Cortex-M4F, single-precision FPU, hard-float ABI), plus: fused
+#: multiply-add (-std=c99 turns contraction off; VFMA makes the unrolled products ~10 % shorter:
+#: 305k instead of 343k instructions per step at N = 20) and sqrtf/fabsf as FPU instructions.
 TARGET_CFLAGS = ("-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard", "-O2", "-std=c99",
-                 "-fno-math-errno", "-ffunction-sections", "-fdata-sections", "-Wall", "-Wextra", "-Werror")
+                 "-ffp-contract=fast", "-fno-math-errno", "-ffunction-sections", "-fdata-sections",
+                 "-Wall", "-Wextra", "-Werror")
 #: Iterations of the calibration loop (2 instructions each).
 CALIBRATION_LOOPS = 1_000_000
 #: The recorded closed-loop steps shipped with the package (``lingp_mpc_ros.onchip.record``).
