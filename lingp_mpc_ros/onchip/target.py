@@ -112,12 +112,22 @@ def build_target(src_dir: Path, build_dir: Path, onchip: OnchipParams) -> tuple[
         (build_dir / name).write_text((target_src / name).read_text())
     inc = ["-I", str(src_dir), "-I", str(build_dir)]
     obj = build_dir / "lingp_mpc.o"
-    _run([gcc, *TARGET_CFLAGS, *inc, "-c", "-o", str(obj), str(src_dir / "lingp_mpc.c")], "target compile")
+    _run([gcc, *TARGET_CFLAGS, "-fstack-usage", *inc, "-c", "-o", str(obj), str(src_dir / "lingp_mpc.c")],
+         "target compile")
     elf = build_dir / "lingp_verify.elf"
     _run([gcc, *TARGET_CFLAGS, *inc, "--specs=rdimon.specs", "-nostartfiles", "-T", str(build_dir / "stm32f405.ld"),
           f"-Wl,--defsym=STACK_BYTES={onchip.stack_bytes}", "-Wl,--gc-sections", "-o", str(elf),
           str(build_dir / "startup.c"), str(build_dir / "verify_main.c"), str(obj), "-lm"], "target link")
     return obj, elf
+
+
+def stack_bound_bytes(obj: Path) -> int:
+    """Sum of the stack frames of every function of the step (gcc -fstack-usage; all static):
+    an upper bound on any call chain in it, which has no recursion."""
+    rows = obj.with_suffix(".su").read_text().splitlines()
+    if not all(r.split("\t")[-1] == "static" for r in rows):
+        raise DataError(f"{obj.with_suffix('.su')}: a stack frame of the step is not static")
+    return sum(int(r.split("\t")[1]) for r in rows)
 
 
 def section_sizes(path: Path) -> dict[str, int]:
@@ -227,8 +237,9 @@ def verify(src_dir: str | Path, params: MpcParams, onchip: OnchipParams, recordi
                               "calibration_ticks": run.calibration_ticks,
                               "instructions_per_tick": run.instructions_per_tick},
         "ram_bytes": sizes["data"] + sizes["bss"] + onchip.stack_bytes,
-        "ram_detail": {"data": sizes["data"], "bss": sizes["bss"], "stack_reserved": onchip.stack_bytes},
+        "ram_detail": {"data": sizes["data"], "bss": sizes["bss"], "stack_reserved": onchip.stack_bytes,
+                       "stack_bound_of_the_step": stack_bound_bytes(obj)},
         "flash_bytes": sizes["text"] + sizes["data"],
-        "target_elf": str(elf),
+        "target_elf": str(elf.resolve()),
         "target_elf_sizes": elf_sizes,
     }

@@ -40,5 +40,6 @@ def test_instruction_clock_and_budgets(figures):
     ram = figures["ram_detail"]
     # The generator's RAM estimate (its budget check) is not below what the compiler allocated.
     assert ram["data"] + ram["bss"] <= static_ram_bytes(10, onchip.max_neighbours)
+    assert 0 < ram["stack_bound_of_the_step"] <= ram["stack_reserved"]
     assert figures["ram_bytes"] <= onchip.ram_budget_bytes
     assert figures["flash_bytes"] > 0 and figures["target_elf"].endswith(".elf")
