@@ -4,8 +4,9 @@ Checked: the app's config switches; controller_lingp.c compiles with arm-none-ea
 issue's Cortex-M4F flags against stand-in headers written from the quoted declarations
 (tests/onchip/firmware_stubs: controller.h exactly as quoted, stabilizer_types.h reduced to the
 members used), so the signatures match and the file needs no FreeRTOS header; and, built for the
-host, it commands the hover force at hover. Not checked: the real firmware headers and build,
-lingp_link.c (needs FreeRTOS and the app channel), the motor order on a real Crazyflie.
+host, it commands the hover force at hover; lingp_link.c compiles against stand-ins of the app
+channel's declarations (firmware_stubs/freertos). Not checked: the real firmware headers and build,
+the app channel at run time, the motor order on a real Crazyflie.
 """
 
 from __future__ import annotations
@@ -46,6 +47,14 @@ def test_controller_compiles_for_cortex_m4f_against_the_quoted_declarations(gen,
     assert "#include \"FreeRTOS" not in src.read_text() and "xTask" not in src.read_text()
     cmd = [gcc, *TARGET_CFLAGS, "-Wmissing-prototypes", "-I", str(STUBS), "-I", str(gen), "-I", str(APP / "src"),
            "-c", "-o", str(tmp_path / "controller_lingp.o"), str(src)]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_link_compiles_for_cortex_m4f_against_app_channel_stand_ins(tmp_path):
+    gcc = require_tool("arm-none-eabi-gcc", "gcc-arm-none-eabi")
+    cmd = [gcc, *TARGET_CFLAGS, "-Wmissing-prototypes", "-I", str(STUBS / "freertos"), "-I", str(APP / "src"),
+           "-c", "-o", str(tmp_path / "lingp_link.o"), str(APP / "src" / "lingp_link.c")]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
 

@@ -23,22 +23,24 @@ static volatile uint32_t sequence; /* odd while a write is in progress */
 static void begin(void) { ++sequence; __asm volatile("dmb" ::: "memory"); }
 static void end(void) { __asm volatile("dmb" ::: "memory"); ++sequence; }
 
-void lingpLinkStoreNeighbour(const float pos_m[3], const float vel_mps[3])
+/* One packet: two 3-vectors into their fields of the buffer, inside one write section. */
+static void store(float *dst_a, const float a[3], float *dst_b, const float b[3], uint32_t kind)
 {
     begin();
-    memcpy(buffer.neighbour_pos_m, pos_m, sizeof buffer.neighbour_pos_m);
-    memcpy(buffer.neighbour_vel_mps, vel_mps, sizeof buffer.neighbour_vel_mps);
-    ++buffer.received;
+    memcpy(dst_a, a, 3 * sizeof(float));
+    memcpy(dst_b, b, 3 * sizeof(float));
+    buffer.received |= kind;
     end();
+}
+
+void lingpLinkStoreNeighbour(const float pos_m[3], const float vel_mps[3])
+{
+    store(buffer.neighbour_pos_m, pos_m, buffer.neighbour_vel_mps, vel_mps, LINGP_LINK_NEIGHBOUR);
 }
 
 void lingpLinkStoreLinGP(const float d_z_row[3], const float c_n[3])
 {
-    begin();
-    memcpy(buffer.d_z_row_n_per_m, d_z_row, sizeof buffer.d_z_row_n_per_m);
-    memcpy(buffer.c_n, c_n, sizeof buffer.c_n);
-    ++buffer.received;
-    end();
+    store(buffer.d_z_row_n_per_m, d_z_row, buffer.c_n, c_n, LINGP_LINK_LINGP);
 }
 
 bool lingpLinkLatest(lingp_link_msg_t *out)
@@ -51,7 +53,7 @@ bool lingpLinkLatest(lingp_link_msg_t *out)
         __asm volatile("dmb" ::: "memory");
         after = sequence;
     } while ((before & 1u) || before != after);
-    return out->received != 0;
+    return out->received == (LINGP_LINK_NEIGHBOUR | LINGP_LINK_LINGP);
 }
 
 void appMain(void)

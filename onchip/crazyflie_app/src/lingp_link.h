@@ -16,10 +16,13 @@ typedef struct {
     float neighbour_vel_mps[3];
     float d_z_row_n_per_m[3];  /* row 3 of D (N/m) */
     float c_n[3];              /* c (N) */
-    uint32_t received;         /* packets of each kind received (0: none yet) */
+    uint32_t received;         /* LINGP_LINK_* bits of the packet kinds received so far */
 } lingp_link_msg_t;
 
-/* Copy the latest consistent message; false if none has arrived yet. */
+#define LINGP_LINK_NEIGHBOUR 1u
+#define LINGP_LINK_LINGP 2u
+
+/* Copy the latest consistent message; false until both kinds of packet have arrived. */
 bool lingpLinkLatest(lingp_link_msg_t *out);
 
 /* Writer side (radio task): store one packet's fields. */

@@ -1,0 +1,1 @@
+/* Stand-in: lingp_link.c uses no FreeRTOS declaration directly. */
