@@ -20,6 +20,8 @@
     region_min_magnitude_g: 0.8     # |median - elsewhere median| to report a region (gram-force)
     region_min_z: 4.0               # significance of that difference (robust standard errors)
     max_regions: 12
+    region_max_share: 0.7           # a "region" holding more than this share of the rows is not a region
+    where_lowpass_s: 0.3            # search on the residual averaged over this window (s): fast zero-mean parts (motor lag) hide brief strong regions
     # structure (library-free detection of a systematic residual)
     structure_bins: 12
     structure_min_support: 30
@@ -30,6 +32,11 @@
     min_effect_z: 4.0               # fitted gain / its standard error to keep an effect
     max_effects: 3
     unexplained_verdict_fraction: 0.5  # above this share unexplained, the report says nothing explains the gap
+    partly_verdict_fraction: 0.2    # above this share unexplained, "partly explained"
+    consequence_horizon_s: 0.3      # effects are ranked by how much they cut the open-loop position error over this horizon (s)
+    consequence_quantile: 0.99      # ... at this quantile of the start rows: brief strong pushes (a pass under a drone) are what a mean dilutes
     # how far it shrinks
     horizons_steps: [1, 10, 25]     # k-step open-loop prediction error at these k (samples)
     sim_rerun: true                 # re-run tracked flights in SwarmSim (rates: timing.yaml) with the fitted effects as external forces
+    rerun_margin_s: 1.0             # the re-run flies the span all drones are airborne, less this at each end (s)
+    rerun_min_span_s: 2.0           # shorter spans are skipped (the report says why)

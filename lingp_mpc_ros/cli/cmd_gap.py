@@ -6,10 +6,15 @@ import json
 from pathlib import Path
 
 
-def _real_tracking(paths, flights, sim_config_path):
-    """Tracking re-run for logs with a reference: the sim flies it, without and with the fitted effects."""
+def _real_tracking(paths, flights, sim_config_path, params, fd_params):
+    """Tracking re-run for logs with a reference: the sim flies it, with the effects it is given.
+
+    Returns ``(callable or None, note)``: the callable maps fitted effects to the sim-vs-real
+    tracking difference RMS (m); ``None`` with a note saying why the re-run is skipped.
+    """
     import numpy as np
 
+    from lingp_mpc_ros.gap.dataset import build_gap_data
     from lingp_mpc_ros.gap.reference import reference_from_csv
     from lingp_mpc_ros.gap.simrun import sim_tracking_rms
 
@@ -18,26 +23,69 @@ def _real_tracking(paths, flights, sim_config_path):
     for p, f in zip(paths, flights):
         ref = reference_from_csv(p, t0)
         if ref is None:
-            return None
+            return None, f"simulator re-run skipped: {Path(p).name} has no reference (setpoint) columns"
         refs[f.name] = ref
+    # The span every drone is airborne, from the diagnosis' own airborne filter: logs may start or
+    # end in the air, and a drone may hover the whole time.
+    data = build_gap_data(flights, params, fd_params, t_origin_s=t0)
+    ends = []
+    for i, f in enumerate(flights):
+        t = data.t_s[data.drone == i]
+        if t.size == 0:
+            return None, f"simulator re-run skipped: {f.name} has no airborne rows"
+        ends.append((float(t[0]), float(t[-1])))
+    span = (max(a for a, _ in ends) + params.rerun_margin_s, min(b for _, b in ends) - params.rerun_margin_s)
+    if span[1] - span[0] < params.rerun_min_span_s:
+        return None, (f"simulator re-run skipped: the drones are airborne together for "
+                      f"{max(span[1] - span[0], 0.0) + 2 * params.rerun_margin_s:.1f} s, less than "
+                      f"{params.rerun_min_span_s:g} s plus the {params.rerun_margin_s:g} s margins")
     from sim_bridge.config import all_effects_off, load_sim_config
 
-    drones = {f"cf{i + 1}": {"model": f.vehicle_type, "mass_kg": f.mass_kg, "motor_tau_s": 0.0,
-                             "start_position_m": [float(c) for c in f.position_m[0]]} for i, f in enumerate(flights)}
+    start = [np.array([np.interp(span[0], f.t_s - t0, f.position_m[:, c]) for c in range(3)]) for f in flights]
+    drones = {f"cf{i + 1}": {"model": f.vehicle_type or "cf2x", "mass_kg": f.mass_kg, "motor_tau_s": 0.0,
+                             "start_position_m": [float(c) for c in start[i]]} for i, f in enumerate(flights)}
     config = load_sim_config(sim_config_path, overrides=all_effects_off({"drones": drones}))
     tracks = {f.name: (f.t_s - t0, f.position_m) for f in flights}
-    airborne = [f.t_s[f.position_m[:, 2] > f.position_m[:, 2].min() + 0.1] - t0 for f in flights]
-    span = (max(float(a[0]) for a in airborne) + 1.0, min(float(a[-1]) for a in airborne) - 1.0)
-    if span[1] - span[0] < 2.0:
-        return None
+    return (lambda fitted: sim_tracking_rms(config, tracks, refs, fitted, span)), ""
 
-    def tracking(fitted):
-        before = sim_tracking_rms(config, tracks, refs, [], span)
-        after = sim_tracking_rms(config, tracks, refs, fitted, span)
-        return {"before": {"tracking_rms_cm": before * 100.0}, "after": {"tracking_rms_cm": after * 100.0}}
 
-    del np
-    return tracking
+def _registry_for(path, vehicles):
+    """The vehicle registry that types the log at ``path``: ``--vehicle NAME=TYPE`` names its drone.
+
+    NAME is the drone id in the file name (``cf101``) or the file's stem; a log whose source names no
+    drone (NanoBench, IMRCLab) then also takes that type instead of the source's default.
+    """
+    from lingp_mpc_ros.flightdata.importers import drone_id
+    from lingp_mpc_ros.vehicles import load_vehicles
+
+    registry = load_vehicles()
+    path = Path(path)
+    for name in (drone_id(path), path.stem):
+        if name in vehicles:
+            kind = vehicles[name]
+            registry = registry.with_drones({drone_id(path): kind})
+            return registry._replace(default_type={source: kind for source in registry.default_type})
+    return registry
+
+
+def _parse_vehicles(items, paths) -> dict:
+    from lingp_mpc_ros.errors import DataError
+    from lingp_mpc_ros.flightdata.importers import drone_id
+    from lingp_mpc_ros.vehicles import load_vehicles
+
+    registry = load_vehicles()
+    known = {n for p in paths for n in (drone_id(Path(p)), Path(p).stem)}
+    out = {}
+    for item in items or []:
+        name, sep, kind = item.partition("=")
+        if not sep or not name or not kind:
+            raise DataError(f"--vehicle {item!r}: expected NAME=TYPE (e.g. cf101=cf21_parrot)")
+        registry.vehicle(kind)  # names the types the registry has
+        if name not in known:
+            raise DataError(f"--vehicle {item!r}: {name!r} names none of the logs (drone ids / file stems: "
+                            f"{sorted(known)})")
+        out[name] = kind
+    return out
 
 
 def _diagnose(args) -> int:
@@ -49,14 +97,21 @@ def _diagnose(args) -> int:
 
     params = load_gap_params(args.params)
     fd_params = load_flightdata_params()
-    flights = [f for p in args.real for f in load_flight(p, fd_params)]
-    tracking = None
-    if params.sim_rerun and not args.no_sim_rerun and len(flights) == len(args.real):
-        tracking = _real_tracking(args.real, flights, args.sim_config)
-    diag = diagnose(flights, params, fd_params=fd_params, tracking=tracking)
+    vehicles = _parse_vehicles(args.vehicle, list(args.real) + list(args.eval or []))
+    load = lambda p: load_flight(p, fd_params, _registry_for(p, vehicles))  # noqa: E731
+    flights = [f for p in args.real for f in load(p)]
+    tracking, notes = None, []
+    if not params.sim_rerun or args.no_sim_rerun:
+        notes.append("simulator re-run off (--no-sim-rerun or sim_rerun: false)")
+    elif len(flights) != len(args.real):
+        notes.append("simulator re-run skipped: it needs one CSV log (with its reference) per drone")
+    else:
+        tracking, note = _real_tracking(args.real, flights, args.sim_config, params, fd_params)
+        notes += [note] if note else []
+    diag = diagnose(flights, params, fd_params=fd_params, tracking=tracking, notes=notes)
     cross = None
     if args.eval:
-        other = [f for p in args.eval for f in load_flight(p, fd_params)]
+        other = [f for p in args.eval for f in load(p)]
         ev = build_gap_data(other, params, fd_params)
         pred = predict_effects(diag.fitted, ev)
         rms = lambda r: float((r ** 2).sum(axis=1).mean() ** 0.5) / 9.80665e-3  # noqa: E731
@@ -108,6 +163,9 @@ def register(subparsers) -> None:
     diag.add_argument("--out", required=True, help="output directory (report.md, report.json, plots)")
     diag.add_argument("--params", default="gap.yaml", help="diagnosis params (default params/gap.yaml)")
     diag.add_argument("--eval", nargs="*", default=None, metavar="FILE", help="another flight for cross-flight validation")
+    diag.add_argument("--vehicle", action="append", metavar="NAME=TYPE",
+                      help="vehicle type (params/vehicles.yaml) of the log whose drone id or file stem is NAME; "
+                           "repeat per log (default: the registry's type of the id in the file name)")
     diag.add_argument("--no-sim-rerun", action="store_true", help="skip the simulator tracking re-run")
     diag.add_argument("--no-plots", action="store_true")
     diag.set_defaults(func=_diagnose)

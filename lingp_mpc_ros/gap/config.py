@@ -24,9 +24,12 @@ class GapParams:
         Ground-plane height (m) in each source's frame, as ``((source, z), ...)``.
     split_block_s, test_fraction, seed
         Held-out split: time blocks of ``split_block_s`` (s), a seeded ``test_fraction`` of them held out.
-    region_min_support, region_min_magnitude_g, region_min_z, max_regions
-        A region is reported when it holds this many rows, its median differs from the rest by
-        this many gram-force and by this many robust standard errors; at most ``max_regions``.
+    region_min_support, region_min_magnitude_g, region_min_z, max_regions, region_max_share
+        A region is reported when it holds this many rows (and at most ``region_max_share`` of
+        all rows), its median differs from the rest by this many gram-force and by this many
+        robust standard errors; at most ``max_regions``.
+    where_lowpass_s
+        Window (s) of the centred moving average the region search runs on (0: the raw residual).
     structure_bins, structure_min_support
         Library-free additive model: bins per feature and minimum rows per bin.
     significant_gap_fraction, significant_gap_rms_g
@@ -35,13 +38,20 @@ class GapParams:
     penalty_per_effect, min_effect_z, max_effects
         Forward selection: each added effect must raise the held-out explained fraction by
         ``penalty_per_effect`` and have a gain at least ``min_effect_z`` standard errors from 0.
-    unexplained_verdict_fraction
-        If the unexplained share of the structured residual exceeds this, say nothing explains it.
+    unexplained_verdict_fraction, partly_verdict_fraction
+        If the unexplained share of the structured residual exceeds the first, say nothing
+        explains it; above the second, "partly explained".
+    consequence_horizon_s, consequence_quantile
+        Effects are ranked by how much each cuts this quantile (over the held-out start rows) of
+        the open-loop position error over this horizon (s; the controller's, 0.2-0.5 s).
     horizons_steps
         k of the k-step open-loop prediction errors.
     sim_rerun
         Re-run tracked flights in the simulator with the fitted effects (before/after), at
         the rates of params/timing.yaml.
+    rerun_margin_s, rerun_min_span_s
+        The re-run flies the span every drone is airborne, less this margin at each end (s);
+        a shorter span than ``rerun_min_span_s`` (s) is skipped, with the reason in the report.
     """
 
     min_thrust_fraction: float = 0.5
@@ -55,6 +65,8 @@ class GapParams:
     region_min_magnitude_g: float = 0.8
     region_min_z: float = 4.0
     max_regions: int = 12
+    region_max_share: float = 0.7
+    where_lowpass_s: float = 0.3
     structure_bins: int = 12
     structure_min_support: int = 30
     significant_gap_fraction: float = 0.05
@@ -63,22 +75,33 @@ class GapParams:
     min_effect_z: float = 4.0
     max_effects: int = 3
     unexplained_verdict_fraction: float = 0.5
+    partly_verdict_fraction: float = 0.2
+    consequence_horizon_s: float = 0.3
+    consequence_quantile: float = 0.99
     horizons_steps: tuple = (1, 10, 25)
     sim_rerun: bool = True
+    rerun_margin_s: float = 1.0
+    rerun_min_span_s: float = 2.0
 
     def __post_init__(self) -> None:
         if isinstance(self.ground_z_m, Mapping):
             object.__setattr__(self, "ground_z_m", tuple((str(k), float(v)) for k, v in self.ground_z_m.items()))
         if not 0.0 < self.test_fraction < 1.0:
             raise ParameterError(f"gap.test_fraction: got {self.test_fraction}, expected in (0, 1)")
-        for name in ("split_block_s", "region_min_magnitude_g"):
+        for name in ("split_block_s", "region_min_magnitude_g", "consequence_horizon_s", "region_max_share"):
             if not float(getattr(self, name)) > 0:
                 raise ParameterError(f"gap.{name}: got {getattr(self, name)}, expected > 0")
-        for name in ("penalty_per_effect", "min_effect_z", "significant_gap_fraction", "significant_gap_rms_g"):
+        for name in ("penalty_per_effect", "min_effect_z", "significant_gap_fraction", "significant_gap_rms_g",
+                     "where_lowpass_s", "rerun_margin_s", "rerun_min_span_s"):
             if float(getattr(self, name)) < 0:
                 raise ParameterError(f"gap.{name}: got {getattr(self, name)}, expected >= 0")
         if not self.horizons_steps or any(int(k) < 1 for k in self.horizons_steps):
             raise ParameterError(f"gap.horizons_steps: got {self.horizons_steps}, expected integers >= 1")
+        if not 0.0 < self.consequence_quantile <= 1.0:
+            raise ParameterError(f"gap.consequence_quantile: got {self.consequence_quantile}, expected in (0, 1]")
+        if not 0.0 <= self.partly_verdict_fraction <= self.unexplained_verdict_fraction:
+            raise ParameterError(f"gap.partly_verdict_fraction: got {self.partly_verdict_fraction}, expected in "
+                                 f"[0, unexplained_verdict_fraction = {self.unexplained_verdict_fraction}]")
         if int(self.max_effects) < 1 or int(self.structure_bins) < 2:
             raise ParameterError("gap.max_effects must be >= 1 and gap.structure_bins >= 2")
 

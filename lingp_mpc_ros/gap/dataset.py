@@ -62,6 +62,10 @@ class GapData:
         (N,) True for held-out rows.
     sources
         Source of each drone's log (``neural_swarm``, ``sim``, ...).
+    vehicle_types
+        Vehicle type of each drone (``params/vehicles.yaml``; ``"unknown"`` where the log names none).
+    neighbour_drone
+        (N, K) drone index of each neighbour slot of ``neighbour_d_m``.
     """
 
     names: tuple
@@ -81,6 +85,8 @@ class GapData:
     dt_s: np.ndarray
     test: np.ndarray
     sources: tuple
+    vehicle_types: tuple
+    neighbour_drone: np.ndarray
 
     def __len__(self) -> int:
         return int(self.t_s.shape[0])
@@ -99,6 +105,16 @@ class GapData:
         edges = np.flatnonzero(np.diff(self.segment) != 0) + 1
         bounds = np.concatenate([[0], edges, [len(self)]])
         return [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
+
+    @property
+    def row_type(self) -> np.ndarray:
+        """(N,) vehicle type name of each row's drone."""
+        return np.asarray(self.vehicle_types, dtype=object)[self.drone]
+
+    @property
+    def neighbour_type(self) -> np.ndarray:
+        """(N, K) vehicle type name of each neighbour."""
+        return np.asarray(self.vehicle_types, dtype=object)[self.neighbour_drone]
 
     def with_test(self, test: np.ndarray) -> "GapData":
         """The same rows with another held-out mask."""
@@ -164,6 +180,7 @@ def build_gap_data(flights: Sequence[FlightData], params: Optional[GapParams] = 
         keep &= fl.position_m[:, 2] - params.ground_z_of(fl.source) > params.min_height_m
         keep &= np.nan_to_num(resid[:, 2], nan=np.inf) < params.max_contact_fraction * weight
         rel, ok = [], np.ones(len(fl), dtype=bool)
+        others = [j for j in range(len(flights)) if j != i]
         for j, other in enumerate(flights):
             if j != i:
                 pos, valid_j = _interp_neighbour(fl.t_s, other, fd_params.max_gap_s)
@@ -193,10 +210,12 @@ def build_gap_data(flights: Sequence[FlightData], params: Optional[GapParams] = 
                           velocity_mps=fl.velocity_mps[idx], rotation=rot[idx], thrust_n=fl.thrust_n[idx],
                           mass_kg=np.full(idx.size, fl.mass_kg), specific_accel_mps2=spec[idx],
                           residual_n=resid[idx], neighbour_d_m=d[idx],
-                          height_m=fl.position_m[idx, 2] - params.ground_z_of(fl.source), vbat_v=vbat, dt_s=dt))
+                          height_m=fl.position_m[idx, 2] - params.ground_z_of(fl.source), vbat_v=vbat, dt_s=dt,
+                          neighbour_drone=np.tile(np.asarray(others, dtype=int), (idx.size, 1))))
     if not parts:
         raise DataError(f"build_gap_data: no airborne rows in flights {list(names)} "
                         f"(thrust > {params.min_thrust_fraction} m g with a valid derivative)")
     cat = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     test = block_split(cat["t_s"], params.split_block_s, params.test_fraction, params.seed)
-    return GapData(names=names, test=test, sources=tuple(f.source for f in flights), **cat)
+    return GapData(names=names, test=test, sources=tuple(f.source for f in flights),
+                   vehicle_types=tuple(f.vehicle_type or "unknown" for f in flights), **cat)

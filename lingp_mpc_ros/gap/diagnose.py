@@ -7,6 +7,15 @@ Fractions: the raw held-out residual sum of squares splits into what the chosen 
 explain, what a library-free model still finds in the remainder (systematic but unexplained)
 and the rest (noise). ``explained_fraction`` of a ranked effect and ``unexplained_fraction``
 are shares of the systematic part, so they add up to 1; ``noise_fraction`` is of the raw sum.
+
+Ranking is by consequence, not by force variance: a fast, zero-mean force (a motor lag's) can
+carry much of the residual's variance and still barely move the drone, while a brief strong push
+(a neighbour's jet) throws it off its path. Each selected effect is scored by how much it alone,
+added to the nominal model, cuts the held-out open-loop position error over the controller's
+horizon (``consequence_horizon_s``) and, with a simulator re-run, the tracking difference; effects
+are ranked by the first. The error is taken at a high quantile (``consequence_quantile``) over
+the start rows, not as a mean: a pass under another drone or a dip to the ground lasts a few
+percent of a flight and is what throws the drone off its path; a mean dilutes it. The force-variance share stays in the report as a second column.
 """
 
 from __future__ import annotations
@@ -20,7 +29,7 @@ from lingp_mpc_ros.flightdata import FlightData, FlightDataParams
 from lingp_mpc_ros.gap.config import GapParams
 from lingp_mpc_ros.gap.dataset import GRAM_N, GapData, build_gap_data
 from lingp_mpc_ros.gap.effects import CandidateEffect, FittedEffect
-from lingp_mpc_ros.gap.openloop import kstep_rms_m
+from lingp_mpc_ros.gap.openloop import kstep_position_error_m, kstep_rms_m
 from lingp_mpc_ros.gap.selection import select_effects
 from lingp_mpc_ros.gap.structure import explained_fraction, fit_structure
 from lingp_mpc_ros.gap.where import locate_regions
@@ -47,6 +56,12 @@ class RankedEffect:
         Fitted parameters and their standard errors (names carry the units).
     z
         Presence: largest gain over its standard error.
+    openloop_before_cm, openloop_alone_cm
+        Held-out open-loop position error (cm) over ``consequence_horizon_s`` at the
+        ``consequence_quantile`` of the start rows, of the nominal model and of the nominal model
+        plus this effect alone.
+    tracking_alone_cm
+        Sim-vs-real tracking difference RMS (cm) with this effect alone (NaN without a re-run).
     """
 
     effect: str
@@ -57,9 +72,17 @@ class RankedEffect:
     z: float
     summary: str
     aliases: tuple
+    openloop_before_cm: float = float("nan")
+    openloop_alone_cm: float = float("nan")
+    tracking_alone_cm: float = float("nan")
+
+    @property
+    def openloop_gain_cm(self) -> float:
+        """How much this effect alone cuts the open-loop position error (cm): the ranking key."""
+        return self.openloop_before_cm - self.openloop_alone_cm
 
     def to_dict(self) -> dict:
-        return dataclasses.asdict(self) | {"aliases": list(self.aliases)}
+        return dataclasses.asdict(self) | {"aliases": list(self.aliases), "openloop_gain_cm": self.openloop_gain_cm}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -83,6 +106,9 @@ class GapDiagnosis:
     candidates: tuple
     fitted: tuple
     evaluation: str
+    consequence_horizon_s: float = float("nan")
+    consequence_quantile: float = float("nan")
+    notes: tuple = ()
 
     def to_dict(self) -> dict:
         return {
@@ -95,6 +121,8 @@ class GapDiagnosis:
             "systematic_fraction": self.systematic_fraction,
             "gap_before": self.gap_before, "gap_after": self.gap_after,
             "candidates": [dataclasses.asdict(c) for c in self.candidates],
+            "consequence_horizon_s": self.consequence_horizon_s, "consequence_quantile": self.consequence_quantile,
+            "notes": list(self.notes),
         }
 
     @property
@@ -126,7 +154,8 @@ def diagnose(flights: Sequence[FlightData], params: Optional[GapParams] = None,
              eval_flights: Optional[Sequence[FlightData]] = None,
              library: Optional[Sequence[CandidateEffect]] = None,
              fd_params: Optional[FlightDataParams] = None,
-             tracking: Optional[Callable[[Sequence[FittedEffect]], dict]] = None) -> GapDiagnosis:
+             tracking: Optional[Callable[[Sequence[FittedEffect]], float]] = None,
+             notes: Sequence[str] = ()) -> GapDiagnosis:
     """Diagnose the sim-to-real gap of one flight.
 
     Parameters
@@ -139,8 +168,11 @@ def diagnose(flights: Sequence[FlightData], params: Optional[GapParams] = None,
     library
         Candidate effects (default: :func:`~lingp_mpc_ros.gap.effects.default_library`).
     tracking
-        Optional callable (fitted effects) -> {"before": {...}, "after": {...}} that re-runs the
-        simulation (see :mod:`lingp_mpc_ros.gap.simrun`); merged into ``gap_before``/``gap_after``.
+        Optional callable (fitted effects) -> sim-vs-real tracking difference RMS (m) of a simulator
+        re-run with those effects (see :mod:`lingp_mpc_ros.gap.simrun`); called without effects
+        (``gap_before``), with all (``gap_after``) and with each alone (the ranking's second column).
+    notes
+        Lines for the report (e.g. why the re-run was skipped).
     """
     params = params or GapParams()
     data = build_gap_data(flights, params, fd_params)
@@ -151,11 +183,9 @@ def diagnose(flights: Sequence[FlightData], params: Optional[GapParams] = None,
     where = locate_regions(data, params)
     sel = select_effects(data, params, library)
     fitted = list(sel.effects)
-    if eval_flights is not None:
-        ev_data = build_gap_data(eval_flights, params, fd_params)
-        ev_data = ev_data.with_test(np.ones(len(ev_data), dtype=bool))
-    else:
-        ev_data = data
+    # scored on held-out blocks: of this flight, or of the other one (whose training blocks only
+    # serve the library-free model's search of what the library leaves there)
+    ev_data = data if eval_flights is None else build_gap_data(eval_flights, params, fd_params)
     target = ev_data.residual_n
     test = ev_data.test
     lib_pred = predict_effects(fitted, ev_data)
@@ -168,16 +198,9 @@ def diagnose(flights: Sequence[FlightData], params: Optional[GapParams] = None,
         gains.append(ev_now - ev_prev)
         ev_prev = ev_now
     ev_lib = ev_prev
-    # library-free search in what the effects leave (trained on the diagnosed flight's training rows)
-    rest_fit_data = data if eval_flights is None else data.with_test(np.zeros(len(data), dtype=bool))
-    rest_target = data.residual_n - predict_effects(fitted, data)
-    if eval_flights is None:
-        rest_pred = fit_structure(data, rest_target, params)
-        ev_rest = explained_fraction(target, lib_pred + rest_pred, test) - ev_lib
-    else:
-        rest_pred_train = fit_structure(rest_fit_data, rest_target, params)
-        ev_rest = max(explained_fraction(rest_target, rest_pred_train, np.ones(len(data), bool)), 0.0) * 0.0
-    ev_rest = max(ev_rest, 0.0)
+    # library-free search in what the effects leave, trained on the scored flight's training blocks
+    rest_pred = fit_structure(ev_data, target - lib_pred, params)
+    ev_rest = max(explained_fraction(target, lib_pred + rest_pred, test) - ev_lib, 0.0)
     systematic = max(ev_lib, 0.0) + ev_rest
     ss_rows = np.sum(target[test] ** 2) / max(int(test.sum()), 1)
     systematic_rms_g = float(np.sqrt(max(systematic, 0.0) * ss_rows)) / GRAM_N
@@ -198,26 +221,50 @@ def diagnose(flights: Sequence[FlightData], params: Optional[GapParams] = None,
             verdict = UNEXPLAINED
             message = (f"no candidate explains the residual: {unexplained:.0%} of its systematic part "
                        "is unexplained by the library" + (f" (best: {fitted[0].name})" if fitted else ""))
-        elif unexplained > 0.2:
+        elif unexplained > params.partly_verdict_fraction:
             verdict = PARTLY
             message = f"partly explained by {', '.join(f.name for f in fitted)}; {unexplained:.0%} unexplained"
         else:
             verdict = EXPLAINED
             message = f"explained by {', '.join(f.name for f in fitted)}"
-    ranking = tuple(
-        RankedEffect(f.name, float(g / systematic) if systematic > 0 else 0.0, float(g), f.params(),
-                     f.params_std(), f.gain_z(), f.effect.summary, tuple(f.effect.aliases))
-        for f, g in zip(fitted_report, gains))
     before = gap_metrics(ev_data, None, test, params.horizons_steps)
     after = gap_metrics(ev_data, predict_effects(fitted_report, ev_data), test, params.horizons_steps)
+    tracked: dict = {}
     if tracking is not None:
-        track = tracking(fitted_report)
-        before.update(track.get("before", {}))
-        after.update(track.get("after", {}))
+        tracked = {(): tracking([]), tuple(f.name for f in fitted_report): tracking(fitted_report)}
+        before["tracking_rms_cm"] = tracked[()] * 100.0
+        after["tracking_rms_cm"] = tracked[tuple(f.name for f in fitted_report)] * 100.0
+    k = consequence_steps(ev_data, params.consequence_horizon_s)
+    nominal_cm = openloop_quantile_cm(ev_data, k, None, test, params.consequence_quantile)
+    ranked = []
+    for f, g in zip(fitted_report, gains):
+        alone_cm = openloop_quantile_cm(ev_data, k, f.predict(ev_data), test, params.consequence_quantile)
+        track_alone = float("nan")
+        if tracking is not None:
+            key = (f.name,)
+            track_alone = (tracked[key] if key in tracked else tracking([f])) * 100.0
+        ranked.append(RankedEffect(f.name, float(g / systematic) if systematic > 0 else 0.0, float(g), f.params(),
+                                   f.params_std(), f.gain_z(), f.effect.summary, tuple(f.effect.aliases),
+                                   nominal_cm, alone_cm, track_alone))
+    ranking = tuple(sorted(ranked, key=lambda r: -np.nan_to_num(r.openloop_gain_cm, nan=-np.inf)))
     return GapDiagnosis(
         flights=tuple(f.name for f in flights), sources=tuple(f.source for f in flights), rows=len(data),
         held_out_rows=int(test.sum()), where=tuple(where), ranking=ranking,
         unexplained_fraction=float(unexplained) if significant else 0.0,
         noise_fraction=float(1.0 - systematic), systematic_fraction=float(systematic), significant=bool(significant),
         verdict=verdict, message=message, gap_before=before, gap_after=after,
-        candidates=tuple(sel.scores), fitted=tuple(fitted_report), evaluation=evaluation)
+        candidates=tuple(sel.scores), fitted=tuple(fitted_report), evaluation=evaluation,
+        consequence_horizon_s=float(k * np.median(ev_data.dt_s)), consequence_quantile=params.consequence_quantile,
+        notes=tuple(notes))
+
+
+def openloop_quantile_cm(data: GapData, k: int, force_n: Optional[np.ndarray], rows: np.ndarray,
+                         quantile: float) -> float:
+    """``quantile`` of the k-step open-loop position error (cm) over the start rows ``rows`` (NaN if none)."""
+    e = kstep_position_error_m(data, k, force_n, rows)
+    return float(np.quantile(e, quantile)) * 100.0 if e.size else float("nan")
+
+
+def consequence_steps(data: GapData, horizon_s: float) -> int:
+    """Rows spanning ``horizon_s`` at the flight's median sample step (at least 1)."""
+    return max(1, int(round(horizon_s / float(np.median(data.dt_s)))))

@@ -40,12 +40,18 @@ def markdown(diag: GapDiagnosis, cross: Optional[dict] = None) -> str:
         lines += [f"- {r.sentence()} (z = {r.z:.1f})" for r in diag.where]
     else:
         lines.append("- no region differs from the rest by the reporting thresholds")
-    lines += ["", "## Which (held-out attribution)", "",
-              "| rank | effect | share of systematic residual | parameters (± 1 s.e.) | z |", "|---|---|---|---|---|"]
+    horizon = f"{diag.consequence_horizon_s:.2f} s (q{diag.consequence_quantile:.2f})"
+    lines += ["", "## Which (ranked by consequence, held out)", "",
+              f"| rank | effect | {horizon} open-loop position error alone [cm] | tracking re-run alone [cm] | "
+              "share of systematic force residual | parameters (± 1 s.e.) | z |", "|---|---|---|---|---|---|---|"]
     for i, r in enumerate(diag.ranking, 1):
         ps = ", ".join(f"{k} = {v:.4g} ± {r.params_std.get(k, float('nan')):.2g}" for k, v in r.params.items())
         alias = f" (≡ {', '.join(r.aliases)})" if r.aliases else ""
-        lines.append(f"| {i} | {r.effect}{alias} | {r.explained_fraction:.1%} | {ps} | {r.z:.1f} |")
+        track = f"{r.tracking_alone_cm:.2f}" if np.isfinite(r.tracking_alone_cm) else "-"
+        lines.append(f"| {i} | {r.effect}{alias} | {r.openloop_before_cm:.2f} -> {r.openloop_alone_cm:.2f} | {track} | "
+                     f"{r.explained_fraction:.1%} | {ps} | {r.z:.1f} |")
+    lines += [""] + [f"{i}. {why_ranked(r, horizon, diag.gap_before.get('tracking_rms_cm'))}"
+                     for i, r in enumerate(diag.ranking, 1)]
     lines += ["", f"Unexplained share of the systematic residual: {diag.unexplained_fraction:.1%}; "
               f"systematic part {diag.systematic_fraction:.1%} of the raw held-out residual, "
               f"noise {diag.noise_fraction:.1%}.", "", "## How far it shrinks", "",
@@ -60,10 +66,23 @@ def markdown(diag: GapDiagnosis, cross: Optional[dict] = None) -> str:
     if cross:
         lines += ["", "## Cross-flight validation", "", f"Fitted on {cross['fit_on']}, evaluated on {cross['eval_on']}:",
                   f"residual RMS {cross['before_g']:.2f} g -> {cross['after_g']:.2f} g."]
+    if diag.notes:
+        lines += [""] + [f"Note: {n}." for n in diag.notes]
     lines += ["", "Candidates per round (held-out gain, z):", ""]
     lines += [f"- round {c.round}: {c.effect} {c.explained_gain:+.3f}, z = {c.z:.1f}{' (chosen)' if c.accepted else ''}"
               for c in diag.candidates]
     return "\n".join(lines) + "\n"
+
+
+def why_ranked(r, horizon: str, tracking_before_cm: Optional[float]) -> str:
+    """One line: what the effect does to the flight (the ranking key) and its share of the force variance."""
+    cut = r.openloop_gain_cm
+    line = (f"{r.effect}: added alone to the nominal model it {'cuts' if cut >= 0 else 'raises'} the {horizon} "
+            f"open-loop position error from {r.openloop_before_cm:.2f} to {r.openloop_alone_cm:.2f} cm "
+            f"({abs(cut):.2f} cm)")
+    if tracking_before_cm is not None and np.isfinite(r.tracking_alone_cm):
+        line += f"; the sim-vs-real tracking difference goes from {tracking_before_cm:.2f} to {r.tracking_alone_cm:.2f} cm"
+    return line + f"; it carries {r.explained_fraction:.0%} of the systematic force variance."
 
 
 def plot_residual_map(data: GapData, path: Path) -> Path:

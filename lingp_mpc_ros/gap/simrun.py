@@ -38,7 +38,8 @@ class Reference:
         return p, v
 
 
-def _instant_data(state, thrust_n: np.ndarray, mass_kg: np.ndarray, ground_z_m: float) -> GapData:
+def _instant_data(state, thrust_n: np.ndarray, mass_kg: np.ndarray, ground_z_m: float,
+                  vehicle_types: Sequence[str]) -> GapData:
     n = len(state.names)
     pos = np.asarray(state.position_m, dtype=float)
     rot = quaternion_to_matrix(np.asarray(state.quaternion_xyzw, dtype=float))
@@ -50,11 +51,13 @@ def _instant_data(state, thrust_n: np.ndarray, mass_kg: np.ndarray, ground_z_m: 
                    position_m=pos, velocity_mps=np.asarray(state.velocity_mps, dtype=float), rotation=rot,
                    thrust_n=thrust_n, mass_kg=mass_kg, specific_accel_mps2=spec, residual_n=np.zeros((n, 3)),
                    neighbour_d_m=neighbour, height_m=pos[:, 2] - ground_z_m, vbat_v=np.full(n, np.nan),
-                   dt_s=np.full(n, 0.01), test=np.zeros(n, dtype=bool), sources=("sim",) * n)
+                   dt_s=np.full(n, 0.01), test=np.zeros(n, dtype=bool), sources=("sim",) * n,
+                   vehicle_types=tuple(vehicle_types), neighbour_drone=others)
 
 
 def effect_hook(fitted: FittedEffect, thrust_of: Callable[[], np.ndarray], mass_kg: np.ndarray,
-                physics_dt_s: float, ground_z_m: float = 0.0) -> Callable:
+                physics_dt_s: float, ground_z_m: float = 0.0,
+                vehicle_types: Optional[Sequence[str]] = None) -> Callable:
     """A SwarmSim external force for one fitted effect.
 
     Parameters
@@ -65,8 +68,11 @@ def effect_hook(fitted: FittedEffect, thrust_of: Callable[[], np.ndarray], mass_
         (N,) nominal masses (kg).
     physics_dt_s
         The simulator's physics step (s): the hook is called once per step.
+    vehicle_types
+        (N,) vehicle type of every drone (type-pair effects such as downwash need them; default ``"unknown"``).
     """
     mass = np.asarray(mass_kg, dtype=float)
+    types = tuple(vehicle_types) if vehicle_types is not None else ("unknown",) * mass.size
     if fitted.name == "motor_lag":
         tau = float(fitted.shape[0])
         gain = float(fitted.gains[0])
@@ -85,7 +91,7 @@ def effect_hook(fitted: FittedEffect, thrust_of: Callable[[], np.ndarray], mass_
         return lag_hook
 
     def hook(t_s, swarm):
-        data = _instant_data(swarm, np.asarray(thrust_of(), dtype=float), mass, ground_z_m)
+        data = _instant_data(swarm, np.asarray(thrust_of(), dtype=float), mass, ground_z_m, types)
         return fitted.predict(data)
 
     return hook
@@ -125,7 +131,8 @@ def sim_tracking_rms(config, flights_positions: Mapping[str, tuple], references:
             if f.name in MEASUREMENT_EFFECTS:
                 continue
             sim.add_external_force(f"gap_{k}_{f.name}", effect_hook(
-                f, lambda: kf * np.sum(sim.rotor_speed_radps ** 2, axis=1), mass, config.physics_dt_s))
+                f, lambda: kf * np.sum(sim.rotor_speed_radps ** 2, axis=1), mass, config.physics_dt_s,
+                vehicle_types=[d.vehicle_type for d in config.drones]))
         steps = int((t1 - t0) / config.control_dt_s)
         sq, count = 0.0, 0
         for _ in range(steps):

@@ -6,6 +6,11 @@ the median of all other rows by at least ``region_min_magnitude_g`` and by ``reg
 robust standard errors (``1.253 sigma / sqrt(n_eff)``, n_eff the support divided by the
 residual's autocorrelation inflation).
 
+The search runs on the residual averaged over ``where_lowpass_s`` (centred, per segment): fast,
+zero-mean residuals (a motor lag's, or the thrust noise) then no longer hide a short, strong region
+such as a brief pass under another drone. Neighbour cells are per neighbour vehicle type: a row is
+in the cell when any neighbour of that type is at that relative position.
+
 Features are correlated (a drone in a neighbour's wake also flies at high thrust), so regions
 are taken one at a time, strongest shift first, and each taken region's shift is removed from
 its rows before the others are tested again: a region that only echoes another one vanishes.
@@ -21,6 +26,7 @@ import numpy as np
 from lingp_mpc_ros.gap.config import GapParams
 from lingp_mpc_ros.gap.dataset import GRAM_N, GapData
 from lingp_mpc_ros.gap.effects.base import autocorrelation_inflation
+from lingp_mpc_ros.gap.effects.signals import moving_average
 from lingp_mpc_ros.gap.features import feature_table
 
 CHANNELS = ("force_x", "force_y", "force_z")
@@ -100,20 +106,32 @@ def _bins(name: str, values: np.ndarray) -> list[tuple[float, float, str]]:
     return out
 
 
-def _neighbour_cells() -> list[tuple[float, float, float, float, str]]:
-    cells = []
-    for a, b in zip(_LATERAL_EDGES_M[:-1], _LATERAL_EDGES_M[1:]):
-        lat = f"within {b * 100:.0f} cm" if a == 0 else f"{a * 100:.0f}-{b * 100:.0f} cm aside"
-        cells.append((a, b, 0.0, 0.6, f"below the other drone: neighbour 0-0.6 m above {lat}"))
-        cells.append((a, b, -0.6, 0.0, f"above the other drone: neighbour 0-0.6 m below {lat}"))
-    return cells
+def _neighbour_masks(data: GapData) -> list[tuple[str, str, float, float, np.ndarray]]:
+    """Cells of lateral offset x above/below, one set per neighbour vehicle type."""
+    d = data.neighbour_d_m
+    if d.shape[1] == 0:
+        return []
+    dxy, dz = np.hypot(d[..., 0], d[..., 1]), d[..., 2]
+    kinds = data.neighbour_type
+    out = []
+    for kind in sorted({str(k) for k in kinds.ravel()}):
+        of_kind = kinds == kind
+        for a, b in zip(_LATERAL_EDGES_M[:-1], _LATERAL_EDGES_M[1:]):
+            lat = f"within {b * 100:.0f} cm" if a == 0 else f"{a * 100:.0f}-{b * 100:.0f} cm aside"
+            near = of_kind & (dxy >= a) & (dxy < b)
+            out.append(("neighbour", f"below the other drone ({kind}): neighbour 0-0.6 m above {lat}", a, b,
+                        np.any(near & (dz > 0.0) & (dz < 0.6), axis=1)))
+            out.append(("neighbour", f"above the other drone ({kind}): neighbour 0-0.6 m below {lat}", a, b,
+                        np.any(near & (dz > -0.6) & (dz < 0.0), axis=1)))
+    return out
 
 
 def locate_regions(data: GapData, params: Optional[GapParams] = None,
                    residual_n: Optional[np.ndarray] = None) -> list[Region]:
-    """Regions where the residual concentrates, most important (support x magnitude^2) first."""
+    """Regions where the (low-passed) residual concentrates, largest shift first."""
     params = params or GapParams()
     resid = data.residual_n if residual_n is None else residual_n
+    resid = moving_average(data, resid, params.where_lowpass_s) if params.where_lowpass_s > 0 else resid
     feats = feature_table(data)
     inflation = autocorrelation_inflation(resid, data.segment)
     masks: list[tuple[str, str, float, float, np.ndarray]] = []
@@ -121,10 +139,7 @@ def locate_regions(data: GapData, params: Optional[GapParams] = None,
         v = feats[name]
         for a, b, label in _bins(name, v):
             masks.append((name, label, a, b, np.isfinite(v) & (v >= a) & (v < b)))
-    dz, dxy = feats["neighbour_dz_m"], feats["neighbour_dxy_m"]
-    if np.any(np.isfinite(dz)):
-        for a, b, zlo, zhi, label in _neighbour_cells():
-            masks.append(("neighbour", label, a, b, (dxy >= a) & (dxy < b) & (dz > zlo) & (dz < zhi)))
+    masks += _neighbour_masks(data)
     r_all = resid / GRAM_N
     regions: list[Region] = []
     for _ in range(params.max_regions):
@@ -133,7 +148,7 @@ def locate_regions(data: GapData, params: Optional[GapParams] = None,
             r = r_all[:, c]
             for name, label, a, b, m in masks:
                 n = int(m.sum())
-                if n < params.region_min_support or n > 0.7 * m.size:
+                if n < params.region_min_support or n > params.region_max_share * m.size:
                     continue
                 inside, outside = r[m], r[~m]
                 med, rest = float(np.median(inside)), float(np.median(outside))

@@ -6,6 +6,7 @@ so the diagnosis must find effects whose true form it does not know exactly.
 
 from lingp_mpc_ros.gap.effects.base import CandidateEffect, FittedEffect, autocorrelation_inflation
 from lingp_mpc_ros.gap.effects.bias import ConstantBias
+from lingp_mpc_ros.gap.effects.body_drag import BodyDrag
 from lingp_mpc_ros.gap.effects.downwash import Downwash
 from lingp_mpc_ros.gap.effects.ground_effect import GroundEffect
 from lingp_mpc_ros.gap.effects.mass_offset import MassOffset
@@ -17,9 +18,9 @@ from lingp_mpc_ros.gap.effects.thrust_scale import ThrustScale
 
 def default_library() -> tuple[CandidateEffect, ...]:
     """One instance of every candidate effect, in report order."""
-    return (Downwash(), GroundEffect(), RotorDrag(), MotorLag(), ThrustScale(), MassOffset(), ConstantBias(),
+    return (Downwash(), GroundEffect(), RotorDrag(), BodyDrag(), MotorLag(), ThrustScale(), MassOffset(), ConstantBias(),
             MocapLatency())
 
 
-__all__ = ["CandidateEffect", "FittedEffect", "autocorrelation_inflation", "default_library", "ConstantBias",
+__all__ = ["CandidateEffect", "FittedEffect", "autocorrelation_inflation", "default_library", "BodyDrag", "ConstantBias",
            "Downwash", "GroundEffect", "MassOffset", "MocapLatency", "MotorLag", "RotorDrag", "ThrustScale"]
