@@ -131,13 +131,14 @@ def _benchmark(args) -> int:
     from lingp_mpc_ros.gap.report import write_json
 
     params = load_gap_params(args.params)
-    summary = run_benchmark(args.cases, args.seed, args.duration, params)
+    summary = run_benchmark(args.cases, args.seed, args.duration, params, args.swap_cases, args.hover_cases)
     if args.real_dir and Path(args.real_dir).is_dir():
         summary["cross_flight_real"] = cross_flight_validation(Path(args.real_dir), params)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "benchmark.json", summary)
-    lines = ["# Gap-diagnosis benchmark", "", f"{args.cases} cases, seed {args.seed}, {args.duration:g} s flights.", "",
+    lines = ["# Gap-diagnosis benchmark", "", f"{args.cases} cases + {args.swap_cases} swap + {args.hover_cases} hover, "
+             f"seed {args.seed}, {args.duration:g} s flights.", "",
              "| kind | n | correct | accuracy |", "|---|---|---|---|"]
     lines += [f"| {k} | {v['n']} | {v['correct']} | {v['accuracy']:.0%} |" for k, v in summary["by_kind"].items()]
     lines += ["", f"False alarms on no-effect cases: {summary['false_alarms']} of {summary['no_effect_cases']}.",
@@ -171,6 +172,9 @@ def register(subparsers) -> None:
     diag.set_defaults(func=_diagnose)
     bench = sub.add_parser("benchmark", help="hidden-effect simulator flights: identification, false alarms, shrinkage")
     bench.add_argument("--cases", type=int, default=40)
+    bench.add_argument("--swap-cases", type=int, default=10,
+                       help="extra swap cases (motor lag + downwash; downwash must come first by consequence)")
+    bench.add_argument("--hover-cases", type=int, default=2, help="extra cases in which both drones only hover")
     bench.add_argument("--seed", type=int, default=0)
     bench.add_argument("--duration", type=float, default=40.0, help="flight length in s")
     bench.add_argument("--out", required=True)

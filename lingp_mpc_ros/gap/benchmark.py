@@ -7,8 +7,11 @@ what a real log holds: mocap pose (with its noise and latency), velocity and acc
 differentiated from it, the commanded thrust, the reference. The diagnosis sees only that.
 
 Kinds: ``none`` (no effect), ``single`` (one library effect), ``two`` (two effects),
-``outside`` (a force no candidate models: a lateral gust field fixed in the room) and
-``shape`` (a downwash outside the library's jet family: see :func:`other_shape_downwash_z_n`).
+``outside`` (a force no candidate models: a lateral gust field fixed in the room),
+``shape`` (a downwash outside the library's jet family: see :func:`other_shape_downwash_z_n`),
+``swap`` (two drones swapping places, the lower one passing under the upper one, with motor
+lag and downwash both on: the jet must come first by consequence) and ``hover`` (both drones
+hold their spot the whole flight, apart, in a steady wind).
 
 Magnitudes of the simulator's own effects are relative to its calibrated values in params/sim.yaml.
 """
@@ -75,8 +78,10 @@ def nominal_config():
     return load_sim_config(overrides=base_overrides())
 
 
-def draw_cases(n_cases: int, seed: int) -> list[BenchmarkCase]:
-    """A seeded list of cases: ~10 % none, ~10 % two, one outside, one shape, the rest single effects."""
+def draw_cases(n_cases: int, seed: int, n_swap: int = 0, n_hover: int = 0) -> list[BenchmarkCase]:
+    """A seeded list of cases: ~10 % none, ~10 % two, one outside, one shape, the rest single effects;
+    then ``n_swap`` swap and ``n_hover`` hover cases (from a stream of their own, so the first
+    ``n_cases`` are the same whatever the numbers of the others)."""
     rng = np.random.default_rng(seed)
     kinds = []
     n_none = max(1, round(0.1 * n_cases))
@@ -101,6 +106,10 @@ def draw_cases(n_cases: int, seed: int) -> list[BenchmarkCase]:
             effects = ()
         mags = {e: float(rng.uniform(0.0, 1.0)) for e in effects}
         cases.append(BenchmarkCase(i, kind, effects, mags, int(rng.integers(0, 2 ** 31 - 1))))
+    extra = np.random.default_rng([seed, 1])
+    for kind, effects in [("swap", ("downwash", "motor_lag"))] * n_swap + [("hover", ("bias_wind",))] * n_hover:
+        mags = {e: float(extra.uniform(0.0, 1.0)) for e in effects}
+        cases.append(BenchmarkCase(len(cases), kind, effects, mags, int(extra.integers(0, 2 ** 31 - 1))))
     return cases
 
 
@@ -151,6 +160,9 @@ def _hidden_overrides(case: BenchmarkCase) -> tuple[dict, list]:
             k = 1.5 + 2.0 * u
             drag = calibrated.rotor_drag
             ov["effects"]["rotor_drag"] = {"enabled": True, "coeff_xy": drag.coeff_xy * k, "coeff_z": drag.coeff_z * k}
+        elif e == "motor_lag" and case.kind == "swap":
+            # slow motors: the lag's fast, zero-mean force then rivals the jet's share of the variance
+            ov["drones"]["motor_tau_s"] = 0.05 + 0.05 * u
         elif e == "motor_lag":
             ov["drones"]["motor_tau_s"] = 0.03 + 0.05 * u
         elif e == "thrust_scale":
@@ -208,18 +220,56 @@ def random_walk_references(duration_s: float, rng: np.random.Generator, dt_s: fl
         p2 = p1 + np.array([lateral[0], lateral[1], rng.uniform(0.2, 0.5)])
         wp["cf1"].append(p1)
         wp["cf2"].append(p2)
+    return _through_waypoints(wp, duration_s, dt_s, segment_s)
+
+
+def _through_waypoints(waypoints: dict, duration_s: float, dt_s: float, segment_s: float) -> dict[str, Reference]:
+    """References moving from waypoint to waypoint, one every ``segment_s``, on a cosine blend (rest to rest)."""
     t = np.arange(0.0, duration_s + dt_s, dt_s)
     refs = {}
-    for name, pts in wp.items():
+    for name, pts in waypoints.items():
         pts = np.array(pts)
         k = np.minimum((t // segment_s).astype(int), len(pts) - 2)
-        s = (t - k * segment_s) / segment_s
+        s = np.clip((t - k * segment_s) / segment_s, 0.0, 1.0)
         blend = 0.5 - 0.5 * np.cos(math.pi * s)
         dblend = 0.5 * math.pi * np.sin(math.pi * s) / segment_s
         p = pts[k] + (pts[k + 1] - pts[k]) * blend[:, None]
         v = (pts[k + 1] - pts[k]) * dblend[:, None]
         refs[name] = Reference(t, p, v)
     return refs
+
+
+def swap_references(duration_s: float, rng: np.random.Generator, dt_s: float,
+                    segment_s: float = 1.0) -> dict[str, Reference]:
+    """cf1 and cf2 swap sides along x again and again; each swap comes to rest for an instant in the
+    middle, cf2 0.2-0.4 m straight above cf1 (within ~2 cm laterally): a brief pass under the other
+    drone, as in Neural-Swarm's swap flights."""
+    half_m = 0.4
+    z1 = rng.uniform(0.4, 0.6)
+    wp = {"cf1": [np.array([-half_m, 0.0, z1])], "cf2": [np.array([half_m, 0.0, z1 + 0.3])]}
+    side = 1.0
+    for _ in range(int(math.ceil(duration_s / (2 * segment_s))) + 1):
+        dz, lateral = rng.uniform(0.2, 0.4), rng.normal(0.0, 0.02, size=2)
+        middle1, middle2 = np.array([0.0, 0.0, z1]), np.array([lateral[0], lateral[1], z1 + dz])
+        wp["cf1"] += [middle1, np.array([side * half_m, 0.0, z1])]
+        wp["cf2"] += [middle2, np.array([-side * half_m, 0.0, z1 + dz])]
+        side = -side
+    return _through_waypoints(wp, duration_s, dt_s, segment_s)
+
+
+def hover_references(duration_s: float, rng: np.random.Generator, dt_s: float) -> dict[str, Reference]:
+    """cf1 and cf2 hold one spot each for the whole flight, 0.6 m apart (no wake reaches the other)."""
+    z = rng.uniform(0.4, 0.8, size=2)
+    wp = {"cf1": [np.array([0.0, 0.0, z[0]])] * 2, "cf2": [np.array([0.6, 0.0, z[1]])] * 2}
+    return _through_waypoints(wp, duration_s, dt_s, duration_s + dt_s)
+
+
+def _references_for(case: BenchmarkCase, duration_s: float, rng: np.random.Generator, dt_s: float):
+    if case.kind == "swap":
+        return swap_references(duration_s, rng, dt_s)
+    if case.kind == "hover":
+        return hover_references(duration_s, rng, dt_s)
+    return random_walk_references(duration_s, rng, dt_s)
 
 
 def fly_case(case: BenchmarkCase, duration_s: float = 40.0) -> GeneratedFlight:
@@ -229,7 +279,7 @@ def fly_case(case: BenchmarkCase, duration_s: float = 40.0) -> GeneratedFlight:
 
     config, hooks = _config_for(case)
     rng = np.random.default_rng(case.seed)
-    refs = random_walk_references(duration_s, rng, config.control_dt_s)
+    refs = _references_for(case, duration_s, rng, config.control_dt_s)
     names = list(config.drone_names)
     sim = SwarmSim(config)
     try:
@@ -272,7 +322,8 @@ def fly_case(case: BenchmarkCase, duration_s: float = 40.0) -> GeneratedFlight:
         u = np.maximum(savgol_filter(twice, 11, 2, deriv=2, delta=dt, axis=0), 0.0)
         flights.append(FlightData.from_rotor_speeds(n, t_log, p, quat[:, i], vel, u, float(kf[i]),
                                                     mass_kg=float(config.drones[i].params.mass_kg), source="sim",
-                                                    acceleration_mps2=acc))
+                                                    acceleration_mps2=acc,
+                                                    vehicle_type=config.drones[i].vehicle_type))
     return GeneratedFlight(case, tuple(flights), refs)
 
 
@@ -303,6 +354,8 @@ def score_case(case: BenchmarkCase, diag: GapDiagnosis) -> CaseResult:
         ok = diag.verdict == UNEXPLAINED
     elif case.kind == "two":
         ok = all(any(s in ALIASES.get(e, {e}) for s in selected) for e in case.effects)
+    elif case.kind == "swap":
+        ok = top == "downwash"  # first by consequence, whatever the motor lag's share of the force variance
     else:
         want = case.effects[0]
         ok = top in ALIASES.get(want, {want}) and diag.verdict in (EXPLAINED, PARTLY)
@@ -311,18 +364,18 @@ def score_case(case: BenchmarkCase, diag: GapDiagnosis) -> CaseResult:
 
 
 def run_benchmark(n_cases: int = 40, seed: int = 0, duration_s: float = 40.0,
-                  params: Optional[GapParams] = None) -> dict:
-    """Generate, diagnose and score ``n_cases`` flights.
+                  params: Optional[GapParams] = None, n_swap: int = 0, n_hover: int = 0) -> dict:
+    """Generate, diagnose and score ``n_cases`` flights, then ``n_swap`` swap and ``n_hover`` hover flights.
 
-    Scoring: a single-effect (or other-shape) case is correct when the top-ranked effect is the
-    hidden one or its alias (see ``ALIASES``: thrust factor / mass offset, motor lag / pose latency);
+    Scoring: a single-effect (or other-shape, or hover) case is correct when the top-ranked effect is
+    the hidden one or its alias (see ``ALIASES``: thrust factor / mass offset, motor lag / pose latency);
     a two-effect case when both are selected; a no-effect case when no significant gap is
     reported (anything else is a false alarm); the outside-the-library case when the verdict
-    is "unexplained".
+    is "unexplained"; a swap case when downwash is ranked first (by consequence).
     """
     params = params or GapParams()
     results = []
-    for case in draw_cases(n_cases, seed):
+    for case in draw_cases(n_cases, seed, n_swap, n_hover):
         gen = fly_case(case, duration_s)
         results.append(score_case(case, diagnose(list(gen.flights), params)))
     return summarize(results)
@@ -350,7 +403,7 @@ def summarize(results: Sequence[CaseResult]) -> dict:
         k["accuracy"] = k["correct"] / k["n"]
     none = [r for r in results if r.case.kind == "none"]
     shrink = [1.0 - r.residual_rms_after_g / r.residual_rms_before_g for r in results
-              if r.case.kind in ("single", "two", "shape") and r.residual_rms_before_g > 0]
+              if r.case.kind in ("single", "two", "shape", "swap", "hover") and r.residual_rms_before_g > 0]
     return {"cases": [r.to_dict() for r in results], "labels": labels, "confusion": confusion,
             "by_kind": by_kind, "false_alarms": sum(r.verdict != NO_GAP for r in none), "no_effect_cases": len(none),
             "median_residual_shrinkage": float(np.median(shrink)) if shrink else float("nan")}

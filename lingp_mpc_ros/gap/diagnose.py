@@ -109,6 +109,7 @@ class GapDiagnosis:
     consequence_horizon_s: float = float("nan")
     consequence_quantile: float = float("nan")
     notes: tuple = ()
+    vehicles: tuple = ()
 
     def to_dict(self) -> dict:
         return {
@@ -122,7 +123,7 @@ class GapDiagnosis:
             "gap_before": self.gap_before, "gap_after": self.gap_after,
             "candidates": [dataclasses.asdict(c) for c in self.candidates],
             "consequence_horizon_s": self.consequence_horizon_s, "consequence_quantile": self.consequence_quantile,
-            "notes": list(self.notes),
+            "notes": list(self.notes), "vehicles": [dict(v) for v in self.vehicles],
         }
 
     @property
@@ -247,6 +248,8 @@ def diagnose(flights: Sequence[FlightData], params: Optional[GapParams] = None,
                                    f.params_std(), f.gain_z(), f.effect.summary, tuple(f.effect.aliases),
                                    nominal_cm, alone_cm, track_alone))
     ranking = tuple(sorted(ranked, key=lambda r: -np.nan_to_num(r.openloop_gain_cm, nan=-np.inf)))
+    if verdict in (EXPLAINED, PARTLY):  # name the effects in the order of their consequence
+        message = message.replace(", ".join(f.name for f in fitted), ", ".join(r.effect for r in ranking), 1)
     return GapDiagnosis(
         flights=tuple(f.name for f in flights), sources=tuple(f.source for f in flights), rows=len(data),
         held_out_rows=int(test.sum()), where=tuple(where), ranking=ranking,
@@ -255,7 +258,9 @@ def diagnose(flights: Sequence[FlightData], params: Optional[GapParams] = None,
         verdict=verdict, message=message, gap_before=before, gap_after=after,
         candidates=tuple(sel.scores), fitted=tuple(fitted_report), evaluation=evaluation,
         consequence_horizon_s=float(k * np.median(ev_data.dt_s)), consequence_quantile=params.consequence_quantile,
-        notes=tuple(notes))
+        notes=tuple(notes),
+        vehicles=tuple({"drone": f.name, "type": f.vehicle_type or "unknown", "mass_kg": float(f.mass_kg)}
+                       for f in flights))
 
 
 def openloop_quantile_cm(data: GapData, k: int, force_n: Optional[np.ndarray], rows: np.ndarray,

@@ -8,8 +8,8 @@ residual's autocorrelation inflation).
 
 The search runs on the residual averaged over ``where_lowpass_s`` (centred, per segment): fast,
 zero-mean residuals (a motor lag's, or the thrust noise) then no longer hide a short, strong region
-such as a brief pass under another drone. Neighbour cells are per neighbour vehicle type: a row is
-in the cell when any neighbour of that type is at that relative position.
+such as a brief pass under another drone. Neighbour cells are per pair of vehicle types (the row's
+drone, the neighbour): a row is in the cell when any neighbour of that type is at that relative position.
 
 Features are correlated (a drone in a neighbour's wake also flies at high thrust), so regions
 are taken one at a time, strongest shift first, and each taken region's shift is removed from
@@ -46,7 +46,8 @@ class Region:
     feature
         The conditioning feature (``height_m``, ``neighbour``, ``speed_mps``, ...).
     label
-        Human-readable condition, e.g. ``"below the other drone: neighbour 0-0.6 m above within 5 cm"``.
+        Human-readable condition, e.g. ``"below the other drone (cf21_stock under cf21_parrot): neighbour
+        0-0.6 m above within 5 cm"``.
     low, high
         Feature range (for ``neighbour``: the lateral range, with ``dz_low/high`` in ``extra``).
     median_g, elsewhere_g
@@ -107,22 +108,23 @@ def _bins(name: str, values: np.ndarray) -> list[tuple[float, float, str]]:
 
 
 def _neighbour_masks(data: GapData) -> list[tuple[str, str, float, float, np.ndarray]]:
-    """Cells of lateral offset x above/below, one set per neighbour vehicle type."""
+    """Cells of lateral offset x above/below, one set per (own type, neighbour type) pair."""
     d = data.neighbour_d_m
     if d.shape[1] == 0:
         return []
     dxy, dz = np.hypot(d[..., 0], d[..., 1]), d[..., 2]
+    own = data.row_type
     kinds = data.neighbour_type
     out = []
-    for kind in sorted({str(k) for k in kinds.ravel()}):
-        of_kind = kinds == kind
+    for me, kind in sorted({(str(a), str(b)) for a, row in zip(own, kinds) for b in row}):
+        of_pair = (own == me)[:, None] & (kinds == kind)
         for a, b in zip(_LATERAL_EDGES_M[:-1], _LATERAL_EDGES_M[1:]):
             lat = f"within {b * 100:.0f} cm" if a == 0 else f"{a * 100:.0f}-{b * 100:.0f} cm aside"
-            near = of_kind & (dxy >= a) & (dxy < b)
-            out.append(("neighbour", f"below the other drone ({kind}): neighbour 0-0.6 m above {lat}", a, b,
-                        np.any(near & (dz > 0.0) & (dz < 0.6), axis=1)))
-            out.append(("neighbour", f"above the other drone ({kind}): neighbour 0-0.6 m below {lat}", a, b,
-                        np.any(near & (dz > -0.6) & (dz < 0.0), axis=1)))
+            near = of_pair & (dxy >= a) & (dxy < b)
+            out.append(("neighbour", f"below the other drone ({me} under {kind}): neighbour 0-0.6 m above {lat}",
+                        a, b, np.any(near & (dz > 0.0) & (dz < 0.6), axis=1)))
+            out.append(("neighbour", f"above the other drone ({me} over {kind}): neighbour 0-0.6 m below {lat}",
+                        a, b, np.any(near & (dz > -0.6) & (dz < 0.0), axis=1)))
     return out
 
 

@@ -59,3 +59,20 @@ def test_benchmark_cli_writes_the_summary_and_the_real_cross_flight_validation(r
     md = (out / "benchmark.md").read_text()
     assert md.startswith("# Gap-diagnosis benchmark") and "| single | 1 |" in md and "| none | 1 | 1 |" in md
     assert "Cross-flight validation on real data:" in md
+
+
+def test_vehicle_option_types_the_log(real_data_dir, tmp_path, capsys):
+    """``--vehicle cf50=cf21_parrot`` diagnoses the log as the 67 g Parrot-frame drone (mass and thrust
+    polynomial of that type); a type the registry lacks, or a name no log carries, exits 2 naming it."""
+    log = str(real_data_dir / "neural-swarm" / "dc20_takeoff_landing_small_00_cf50.csv")
+    out = tmp_path / "gap"
+    assert main(["gap", "diagnose", "--real", log, "--vehicle", "cf50=cf21_parrot", "--no-sim-rerun", "--no-plots",
+                 "--out", str(out)]) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["vehicles"] == [{"drone": "cf50", "type": "cf21_parrot", "mass_kg": 0.067}]
+    assert "simulator re-run off" in report["notes"][0]
+    capsys.readouterr()
+    assert main(["gap", "diagnose", "--real", log, "--vehicle", "cf50=cf99_nothing", "--out", str(out)]) == 2
+    assert "cf99_nothing" in capsys.readouterr().err
+    assert main(["gap", "diagnose", "--real", log, "--vehicle", "cf51=cf21_parrot", "--out", str(out)]) == 2
+    assert "'cf51' names none of the logs" in capsys.readouterr().err

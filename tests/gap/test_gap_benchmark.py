@@ -106,3 +106,19 @@ def test_other_shape_downwash_and_shrinkage(summary):
     for case in summary["cases"]:
         if case["kind"] in ("two", "shape"):
             assert _systematic_shrinkage(case, floor) >= 0.5, case
+
+
+@pytest.fixture(scope="module")
+def swaps_and_hover():
+    return run_benchmark(n_cases=0, seed=0, duration_s=20.0, n_swap=2, n_hover=1)
+
+
+def test_swap_with_motor_lag_names_downwash_first_and_hover_only_logs_are_diagnosed(swaps_and_hover):
+    """Swaps with slow motors (tau 0.05-0.10 s) and the realistic downwash both on: downwash first by
+    consequence. Both drones hovering the whole flight in a steady
+    wind: the wind is found (the logs have no take-off, no motion)."""
+    cases = swaps_and_hover["cases"]
+    assert [c["kind"] for c in cases] == ["swap", "swap", "hover"]
+    for case in cases[:2]:
+        assert case["hidden"] == ["downwash", "motor_lag"] and case["top_effect"] == "downwash", case
+    assert cases[2]["top_effect"] == "bias_wind" and cases[2]["correct"], cases[2]

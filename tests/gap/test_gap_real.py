@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 
-from lingp_mpc_ros.flightdata import load_flight
-from lingp_mpc_ros.gap import diagnose
+from lingp_mpc_ros.cli.cmd_gap import _real_tracking
+from lingp_mpc_ros.flightdata import FlightDataParams, load_flight
+from lingp_mpc_ros.gap import GapParams, diagnose
 
 NS = "neural-swarm"
 
@@ -61,3 +64,44 @@ def test_nanobench_imrclab_show_rotor_drag(real_data_dir, path):
     assert diag.ranking[0].params["c_xy_n_per_mps"] > 0.005  # opposes the motion
     assert "thrust_scale" not in [r.effect for r in diag.ranking[:1]]
     assert diag.gap_after["residual_rms_g"]["total"] < diag.gap_before["residual_rms_g"]["total"]
+
+
+def _flights(real_data_dir, stem, ids):
+    return [f for n in ids for f in load_flight(real_data_dir / NS / f"{stem}_{n}.csv")]
+
+
+def test_shared_swap_pair_no_crash_downwash_first_below_the_other_drone(real_data_dir):
+    """dc21 swap (both drones airborne for the whole log, it starts and ends in the air): the re-run span comes
+    from the airborne rows (it used to assume a take-off and raised IndexError); downwash first by consequence,
+    the first region below the other drone. Shortened to 3 s the logs are skipped with the reason, no traceback."""
+    paths = [real_data_dir / NS / f"dc21_swap_ss_03_{n}.csv" for n in ("cf50", "cf51")]
+    flights = [f for p in paths for f in load_flight(p)]
+    params = GapParams()
+    tracking, note = _real_tracking(paths, flights, "sim.yaml", params, FlightDataParams())
+    assert callable(tracking) and note == ""
+    diag = diagnose(flights, params)
+    assert diag.ranking[0].effect == "downwash" and diag.ranking[0].openloop_gain_cm > 0
+    assert diag.where[0].label.startswith("below the other drone") and diag.where[0].channel == "force_z"
+    short = [dataclasses.replace(f, **{k: getattr(f, k)[:300] for k in _SERIES if getattr(f, k) is not None})
+             for f in flights]
+    tracking, note = _real_tracking(paths, short, "sim.yaml", params, FlightDataParams())
+    assert tracking is None and "airborne together for" in note
+
+
+_SERIES = ("t_s", "position_m", "quaternion_xyzw", "velocity_mps", "thrust_n", "acceleration_mps2", "rotor_thrust_n",
+           "rpm", "vbat_v")
+
+
+@pytest.mark.parametrize("stem,ids", [("dc19_random_walk_large_small_02", ("cf102", "cf50")),
+                                      ("dc20_random_walk_ssl_04", ("cf50", "cf52", "cf101"))])
+def test_mixed_flights_downwash_first_with_the_registry_masses(real_data_dir, stem, ids):
+    """Large (Parrot frame, 67 g) and small (32 g) drones: masses from params/vehicles.yaml, one jet amplitude
+    per ordered type pair (each pushing down), downwash first by consequence although motor lag carries more
+    of the force variance (measured: large-small 49 % vs 29 %, ssl 39 % vs 12 %)."""
+    diag = diagnose(_flights(real_data_dir, stem, ids))
+    masses = {v["drone"]: v["mass_kg"] for v in diag.vehicles}
+    assert all(masses[i] == (0.067 if i.startswith("cf10") else 0.032) for i in ids)
+    top = diag.ranking[0]
+    assert top.effect == "downwash"
+    amplitudes = {k: v for k, v in top.params.items() if k.startswith("amplitude_")}
+    assert "amplitude_cf21_parrot_over_cf21_stock_n" in amplitudes and all(v > 0 for v in amplitudes.values())

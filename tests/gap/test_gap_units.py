@@ -8,8 +8,9 @@ from scipy.signal import StateSpace, lsim
 
 from lingp_mpc_ros.errors import ParameterError
 from lingp_mpc_ros.flightdata import FlightData
-from lingp_mpc_ros.gap import build_gap_data, load_gap_params
-from lingp_mpc_ros.gap.effects import ConstantBias, MotorLag
+from lingp_mpc_ros.gap import build_gap_data, diagnose, load_gap_params, locate_regions
+from lingp_mpc_ros.gap.effects import BodyDrag, ConstantBias, Downwash, MotorLag
+from lingp_mpc_ros.gap.effects.downwash import type_pairs
 from lingp_mpc_ros.gap.openloop import kstep_position_error_m
 
 
@@ -78,3 +79,98 @@ def test_params_validation():
         load_gap_params(overrides={"test_fraction": 1.5})
     with pytest.raises(ParameterError):
         load_gap_params(overrides={"no_such_key": 1})
+
+
+def _moving_flight(name, t, pos, m=0.03, force_fn=None, vehicle_type="", seed=0):
+    """A level drone logged along ``pos`` (n, 3), its acceleration log that of thrust plus the world force
+    ``force_fn(pos, vel)`` (N) it does not know about: the nominal residual is that force (plus 1e-5 N noise).
+    (The logged acceleration is not the second derivative of ``pos``: only the residual rows are used.)"""
+    rng = np.random.default_rng(seed)
+    vel = np.gradient(pos, t, axis=0)
+    force = np.zeros_like(pos) if force_fn is None else force_fn(pos, vel)
+    thrust = m * 9.81 * (1.0 + 0.02 * np.sin(2 * np.pi * 0.7 * t))
+    spec = (force + np.outer(thrust, [0.0, 0.0, 1.0]) + rng.normal(0, 1e-5, pos.shape)) / m
+    return FlightData(name, t, pos, np.tile([0.0, 0.0, 0.0, 1.0], (t.size, 1)), vel, m, thrust_n=thrust,
+                      acceleration_mps2=spec, source="sim", vehicle_type=vehicle_type)
+
+
+def test_body_drag_recovered():
+    """f = -c v |v| on a drone flying a horizontal circle at 1.5 m/s with a vertical bob: c_xy, c_z back to 1 %."""
+    t = np.arange(0.0, 20.0, 0.01)
+    pos = np.stack([0.8 * np.cos(1.9 * t), 0.8 * np.sin(1.9 * t), 0.6 + 0.2 * np.sin(1.3 * t)], axis=1)
+    c_xy, c_z = 0.004, 0.009
+
+    def drag(p, v):
+        speed = np.linalg.norm(v, axis=1)[:, None]
+        return -np.array([c_xy, c_xy, c_z]) * v * speed
+
+    data = build_gap_data([_moving_flight("cf9", t, pos, force_fn=drag)])
+    fit = BodyDrag().fit(data, data.residual_n, data.train)
+    assert fit.params()["c_xy_n_per_mps2"] == pytest.approx(c_xy, rel=0.01)
+    assert fit.params()["c_z_n_per_mps2"] == pytest.approx(c_z, rel=0.01)
+
+
+def _jet(d):
+    """The library's downwash form written out for one neighbour offset d (3,), w0 = 0.04, s = 0.1, L = 0.7."""
+    dz = max(d[2], 0.0)
+    w = 0.04 + 0.1 * dz
+    return -np.tanh(dz / 0.05) * np.exp(-dz / 0.7) * np.exp(-0.5 * (d[0] ** 2 + d[1] ** 2) / w ** 2)
+
+
+def test_downwash_one_amplitude_per_type_pair_summed_over_neighbours():
+    """Three hovering drones: cf1 (type a) below cf2 (type a) and cf3 (type b). The basis has one column per
+    ordered pair the flight holds, each the sum of the jets of the neighbours of that pair (hand-written)."""
+    t = np.arange(0.0, 2.0, 0.01)
+    spots = {"cf1": (0.0, 0.0, 0.4), "cf2": (0.02, 0.0, 0.7), "cf3": (-0.03, 0.01, 0.9)}
+    types = {"cf1": "a", "cf2": "a", "cf3": "b"}
+    flights = [_moving_flight(n, t, np.tile(p, (t.size, 1)), vehicle_type=types[n]) for n, p in spots.items()]
+    data = build_gap_data(flights)
+    pairs = type_pairs(data)
+    assert pairs == (("a", "a"), ("a", "b"), ("b", "a"))
+    basis = Downwash(pairs).basis(data, (0.04, 0.1, 0.7), {})
+    row = int(np.flatnonzero(data.drone == 0)[0])  # cf1
+    off = {n: np.subtract(spots[n], spots["cf1"]) for n in spots}
+    np.testing.assert_allclose(basis[row, 2], [_jet(off["cf2"]), 0.0, _jet(off["cf3"])], rtol=1e-9)
+    np.testing.assert_allclose(basis[row, :2], 0.0)
+    # cf3, the highest, has nobody above it
+    np.testing.assert_allclose(basis[np.flatnonzero(data.drone == 2)[0]], 0.0, atol=1e-12)
+
+
+def test_where_finds_a_brief_pass_under_the_other_drone_behind_a_fast_residual():
+    """cf1 passes under cf2 for 0.6 s of every 6 s (-8 g there) while a fast zero-mean +-6 g ripple (a motor
+    lag's kind of residual, 7 Hz) runs the whole flight: the first region is below the other drone, -8 g."""
+    t = np.arange(0.0, 60.0, 0.01)
+    phase = (t % 6.0) / 6.0
+    x1 = 0.5 * np.cos(2 * np.pi * phase)  # passes x = 0.5 (under cf2) once per period
+    pos1 = np.stack([x1, np.zeros_like(t), np.full_like(t, 0.4)], axis=1)
+    pos2 = np.tile([0.5, 0.0, 0.7], (t.size, 1))
+    gram = 9.80665e-3
+
+    def push(p, v):
+        f = np.zeros_like(p)
+        f[:, 2] = np.where(np.abs(p[:, 0] - 0.5) < 0.04, -8.0 * gram, 0.0) + 6.0 * gram * np.sin(2 * np.pi * 7 * t)
+        return f
+
+    data = build_gap_data([_moving_flight("cf1", t, pos1, force_fn=push, vehicle_type="a"),
+                           _moving_flight("cf2", t, pos2, vehicle_type="a")])
+    top = locate_regions(data, load_gap_params())[0]
+    assert top.label.startswith("below the other drone (a under a)") and top.channel == "force_z"
+    # the window's edges smear part of each pass; on the raw residual the ripple drags the median to -6.9 g
+    assert top.magnitude_g == pytest.approx(-8.0, abs=1.0)
+
+
+def test_cross_flight_unexplained_share_is_measured():
+    """Fit on a hover with a constant bias; evaluate on a flight that also has a lateral force no candidate
+    models (f_y = A sin(2 pi x / 0.5 m)): its systematic part is found and reported unexplained (was always 0)."""
+    t = np.arange(0.0, 40.0, 0.01)
+    bias = np.array([0.003, 0.0, 0.0])
+    fit_on = _moving_flight("cf9", t, np.tile([0.0, 0.0, 0.5], (t.size, 1)), force_fn=lambda p, v: np.tile(bias, (len(p), 1)))
+
+    def gust(p, v):
+        f = np.tile(bias, (len(p), 1))
+        f[:, 1] = 0.04 * np.sin(2 * np.pi * p[:, 0] / 0.5)
+        return f
+
+    pos = np.stack([0.6 * np.sin(0.4 * t), np.zeros_like(t), np.full_like(t, 0.5)], axis=1)
+    diag = diagnose([fit_on], eval_flights=[_moving_flight("cf9", t, pos, force_fn=gust, seed=1)])
+    assert diag.unexplained_fraction > 0.5

@@ -198,7 +198,10 @@ class CandidateEffect:
         if np.all(np.isinf(lo)) and np.all(np.isinf(hi)):
             return np.linalg.lstsq(x, y, rcond=None)[0]
         from scipy.optimize import lsq_linear
-        return lsq_linear(x, y, bounds=(lo, hi)).x
+
+        # ||x g - y||^2 = ||r g - q^T y||^2 + const for x = q r: the bounded solve on G rows, not N
+        q, r = np.linalg.qr(x, mode="reduced")
+        return lsq_linear(r, q.T @ y, bounds=(lo, hi)).x
 
 
 def body_z_force(data: GapData, scalar_n: np.ndarray) -> np.ndarray:
