@@ -15,7 +15,8 @@ added to the nominal model, cuts the held-out open-loop position error over the 
 horizon (``consequence_horizon_s``) and, with a simulator re-run, the tracking difference; effects
 are ranked by the first. The error is taken at a high quantile (``consequence_quantile``) over
 the start rows, not as a mean: a pass under another drone or a dip to the ground lasts a few
-percent of a flight and is what throws the drone off its path; a mean dilutes it. The force-variance share stays in the report as a second column.
+percent of a flight and is what throws the drone off its path; a mean dilutes it. The
+force-variance share stays in the report as a second column.
 """
 
 from __future__ import annotations
@@ -164,8 +165,10 @@ def diagnose(flights: Sequence[FlightData], params: Optional[GapParams] = None,
     flights
         Every drone of one flight (shared clock).
     eval_flights
-        Another flight to evaluate on (cross-flight validation): fit on all of ``flights``,
-        score on all of ``eval_flights``. Default: held-out blocks of ``flights``.
+        Another flight to evaluate on (cross-flight validation): fit on all of ``flights``, score
+        on the held-out blocks of ``eval_flights`` (its training blocks serve only the library-free
+        model, which measures what the library leaves unexplained there). Default: held-out blocks
+        of ``flights``.
     library
         Candidate effects (default: :func:`~lingp_mpc_ros.gap.effects.default_library`).
     tracking

@@ -10,6 +10,7 @@ import numpy as np
 
 from lingp_mpc_ros.gap.dataset import GRAM_N, GapData
 from lingp_mpc_ros.gap.diagnose import GapDiagnosis
+from lingp_mpc_ros.gap.features import nearest_above
 
 
 def _clean(obj):
@@ -88,7 +89,7 @@ def why_ranked(r, horizon: str, tracking_before_cm: Optional[float]) -> str:
 
 
 def plot_residual_map(data: GapData, path: Path) -> Path:
-    """z residual over the neighbour's relative position (pairs) or over height (single drone)."""
+    """z residual over the nearest neighbour's relative position (several drones) or over height (one drone)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -97,9 +98,8 @@ def plot_residual_map(data: GapData, path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(6, 4.5))
     r = data.residual_n[:, 2] / GRAM_N
     if data.neighbour_d_m.shape[1] > 0:
-        d = data.neighbour_d_m[:, 0]
-        lateral = np.hypot(d[:, 0], d[:, 1])
-        sc = ax.scatter(lateral, d[:, 2], c=np.clip(r, -10, 10), s=3, cmap="coolwarm")
+        dz, lateral = nearest_above(data)  # with several neighbours: the one whose wake can reach self
+        sc = ax.scatter(lateral, dz, c=np.clip(r, -10, 10), s=3, cmap="coolwarm")
         ax.set_xlabel("lateral distance to neighbour [m]")
         ax.set_ylabel("neighbour height above self d_z [m]")
         ax.set_xlim(0, 0.5)
