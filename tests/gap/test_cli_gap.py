@@ -42,7 +42,8 @@ def test_benchmark_cli_writes_the_summary_and_the_real_cross_flight_validation(r
         (real / name).symlink_to(real_data_dir / "nanobench" / name)
     out = tmp_path / "bench"
     capsys.readouterr()
-    assert main(["gap", "benchmark", "--cases", "2", "--duration", "10", "--out", str(out),
+    assert main(["gap", "benchmark", "--cases", "2", "--swap-cases", "0", "--hover-cases", "0", "--duration", "10",
+                 "--out", str(out),
                  "--real-dir", str(tmp_path / "real")]) == 0
     printed = json.loads(capsys.readouterr().out)
     summary = json.loads((out / "benchmark.json").read_text())

@@ -53,9 +53,9 @@ class Downwash(CandidateEffect):
         width = w0 + slope * dz
         dxy_sq = d[..., 0] ** 2 + d[..., 1] ** 2
         jet = np.tanh(dz / 0.05) * np.exp(-dz / decay - 0.5 * dxy_sq / (width * width))
-        pairs = self.pairs if self.pairs is not None else type_pairs(data)
+        pairs = self.pairs or ()
         out = np.zeros((len(data), 3, max(len(pairs), 1)))
-        if len(pairs) <= 1:
+        if len(pairs) <= 1:  # one amplitude for every neighbour
             out[:, 2, 0] = -jet.sum(axis=1)
             return out
         above = data.neighbour_type
