@@ -17,8 +17,11 @@ search: the SQP is only locally convergent, which the warm start makes adequate 
 Variants:
 
 - ``"lingp"`` (MPC-LinGP): f_k = sum_j D_j (nb_jk - p_k) + c with the LinGP passed to :meth:`step`;
-- ``"fullgp"`` (MPC-FullGP): f_k = sum_j mu(nb_jk - p_k) of the GP set by :meth:`set_force_model`
-  (the ``lingp`` argument of :meth:`step` is ignored).
+- ``"fullgp"`` (MPC-FullGP): f_k = sum_j mu_j(nb_jk - p_k) of the force model set by
+  :meth:`set_force_model` (the ``lingp`` argument of :meth:`step` is ignored): one GP for every
+  neighbour, or a swarm model whose (receiver type, source type) component mu_j is picked per
+  neighbour from ``vehicle_types`` and the ``neighbour_names`` of :meth:`step`, as the
+  linearizer picks it for the LinGP.
 
 Both sum over the K neighbours of ``neighbour_positions`` (K, N+1, 3), with one collision
 half-space per neighbour and step, as the linear MPC.
@@ -27,6 +30,7 @@ half-space per neighbour and step, as the linear MPC.
 from __future__ import annotations
 
 import time
+from typing import Mapping, Protocol, Sequence
 
 import numpy as np
 
@@ -40,7 +44,15 @@ from lingp_mpc_ros.control.problem import MpcProblem, StepData, checked_lingp, c
 from lingp_mpc_ros.control.reference import reference_states
 from lingp_mpc_ros.errors import ParameterError
 from lingp_mpc_ros.gp.model import GPModel
+from lingp_mpc_ros.gp.set_kernel import ANY_TYPE
 from lingp_mpc_ros.model.dynamics import NU, NX
+
+
+class PairForceModel(Protocol):
+    """A force model with one GP per (receiver type, source type), e.g.
+    :class:`~lingp_mpc_ros.gp.swarm_model.SwarmForceModel`."""
+
+    def component(self, receiver_type: str, source_type: str) -> GPModel: ...
 
 
 class NonlinearMpcController:
@@ -55,9 +67,15 @@ class NonlinearMpcController:
     variant
         Overrides ``nmpc_params.variant`` ("lingp" or "fullgp").
     force_model
-        The GP for the "fullgp" variant (None: nominal until :meth:`set_force_model`).
+        The force model of the "fullgp" variant: one GP for every neighbour, or a
+        :class:`PairForceModel` (None: nominal until :meth:`set_force_model`).
     horizon
         Overrides ``params.horizon``.
+    drone
+        This drone's name, looked up in ``vehicle_types`` for its receiver type.
+    vehicle_types
+        Drone name -> vehicle type (params/vehicles.yaml), to pick each neighbour's component of a
+        :class:`PairForceModel`; a drone not in it is of the wildcard type ``"*"``.
     """
 
     def __init__(
@@ -65,8 +83,10 @@ class NonlinearMpcController:
         params: MpcParams | None = None,
         nmpc_params: NmpcParams | None = None,
         variant: str | None = None,
-        force_model: GPModel | None = None,
+        force_model: GPModel | PairForceModel | None = None,
         horizon: int | None = None,
+        drone: str = "",
+        vehicle_types: Mapping[str, str] | None = None,
     ) -> None:
         self.params = load_mpc_params() if params is None else params
         self.nmpc_params = load_nmpc_params() if nmpc_params is None else nmpc_params
@@ -81,6 +101,8 @@ class NonlinearMpcController:
             p.horizon, p.q_diag, p.q_terminal, p.r_diag, p.u_lo, p.u_hi, p.tilt_max_rad, self.nmpc_params.osqp
         )
         self.force_model = force_model
+        self.drone = drone
+        self.vehicle_types = dict(vehicle_types or {})
         self.backend_name = f"nmpc-{self.variant}-sqp-osqp"
         self._guess: tuple[np.ndarray, np.ndarray] | None = None
 
@@ -89,18 +111,28 @@ class NonlinearMpcController:
         """Prediction horizon N (steps)."""
         return self.problem.horizon
 
-    def set_force_model(self, model: GPModel | None) -> None:
-        """Replace the GP used by the "fullgp" variant (e.g. after a refit)."""
+    def set_force_model(self, model: GPModel | PairForceModel | None) -> None:
+        """Replace the force model of the "fullgp" variant (e.g. after a refit)."""
         self.force_model = model
 
     def reset(self) -> None:
         """Forget the warm start."""
         self._guess = None
 
-    def _force(self, lingp: tuple[np.ndarray, np.ndarray] | None) -> HorizonForce:
-        if self.variant == "fullgp":
-            return NoForce() if self.force_model is None else FullGpForce(self.force_model)
-        return NoForce() if lingp is None else LinGpForce(lingp[0], lingp[1])
+    def _force(self, lingp: tuple[np.ndarray, np.ndarray] | None, neighbour_names: Sequence[str] | None,
+               k_nb: int) -> HorizonForce:
+        if self.variant == "lingp":
+            return NoForce() if lingp is None else LinGpForce(lingp[0], lingp[1])
+        model = self.force_model
+        if model is None or isinstance(model, GPModel):
+            return NoForce() if model is None else FullGpForce(model)
+        if neighbour_names is None:
+            neighbour_names = ("",) * k_nb  # unnamed: wildcard sources (a one-component model resolves)
+        elif len(neighbour_names) != k_nb:
+            raise ParameterError(f"neighbour_names = {list(neighbour_names)!r}: expected one name per neighbour "
+                                 f"of neighbour_positions ({k_nb})")
+        own = self.vehicle_types.get(self.drone, ANY_TYPE)
+        return FullGpForce([model.component(own, self.vehicle_types.get(n, ANY_TYPE)) for n in neighbour_names])
 
     def _initial_guess(self, x0: np.ndarray, x_ref: np.ndarray, u_ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if self._guess is None:
@@ -129,8 +161,12 @@ class NonlinearMpcController:
         reference: np.ndarray,
         neighbour_positions: np.ndarray | None = None,
         lingp: tuple[np.ndarray, np.ndarray] | None = None,
+        neighbour_names: Sequence[str] | None = None,
     ) -> ControlResult:
         """Compute the rotor command for the measured state ``x`` (arguments as LinMpcController.step).
+
+        ``neighbour_names`` names the neighbours of ``neighbour_positions`` in order, for the
+        "fullgp" variant with a :class:`PairForceModel` (None: every neighbour of type ``"*"``).
 
         ``iterations`` counts SQP iterations; ``primal_residual`` is the max-norm shooting defect
         of the returned trajectory under the nonlinear model and the force model;
@@ -140,7 +176,8 @@ class NonlinearMpcController:
         n = self.horizon
         x0, nb = checked_step_inputs(x, neighbour_positions, n)
         x_ref, u_ref = reference_states(reference, n, self.params.model.gravity_mps2)
-        force = self._force(checked_lingp(lingp, 0 if nb is None else nb.shape[0]))
+        k_nb = 0 if nb is None else nb.shape[0]
+        force = self._force(checked_lingp(lingp, k_nb), neighbour_names, k_nb)
         sqp = self.nmpc_params.sqp
         xs, us = self._initial_guess(x0, x_ref, u_ref)
         qp_time, qp_ok, converged, status, dual = 0.0, True, False, "max_iterations", float("nan")

@@ -6,13 +6,14 @@ neighbours, with d_jk = nb_jk - p_k (so df/dp = -sum_j df/dd_j).
 
 - :class:`LinGpForce` (MPC-LinGP): the LinGP f = sum_j D_j d_jk + c, with d_jk from the
   predicted own state (not from the reference, unlike the linear MPC's exogenous prediction).
-- :class:`FullGpForce` (MPC-FullGP): the sum of the GP means sum_j mu(d_jk) at every stage,
-  their gradients in every SQP linearization.
+- :class:`FullGpForce` (MPC-FullGP): the sum of the GP means sum_j mu_j(d_jk) at every stage,
+  their gradients in every SQP linearization; mu_j is the GP of neighbour j's (receiver type,
+  source type) pair, so a mixed swarm sums each pair's own component.
 """
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import Protocol, Sequence
 
 import numpy as np
 
@@ -64,21 +65,33 @@ class LinGpForce:
 
 
 class FullGpForce:
-    """The GP means along the horizon: f[comp] = sum_j mu(nb_jk - p_k), other components 0
-    (one GP for every neighbour)."""
+    """The GP means along the horizon: f[comp] = sum_j mu_j(nb_jk - p_k), other components 0.
 
-    def __init__(self, model: GPModel) -> None:
-        self.model = model
-        self.component = int(model.output_component)
+    ``models`` holds one GP per neighbour, in the order of the neighbours of ``evaluate``, or a
+    single GP for every neighbour.
+    """
+
+    def __init__(self, models: GPModel | Sequence[GPModel]) -> None:
+        self.models = (models,) if isinstance(models, GPModel) else tuple(models)
+        if not self.models:
+            raise DataError("FullGpForce: expected at least one GP model, got none")
+
+    def _per_neighbour(self, k_nb: int) -> tuple[GPModel, ...]:
+        if len(self.models) == 1:
+            return self.models * k_nb
+        if len(self.models) != k_nb:
+            raise DataError(f"FullGpForce: {len(self.models)} GP models for {k_nb} neighbours; expected one per "
+                            "neighbour of neighbour_positions (or one for all)")
+        return self.models
 
     def evaluate(self, p_m: np.ndarray, nb_m: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
         s = p_m.shape[0]
         force, jac = np.zeros((s, 3)), np.zeros((s, 3, 3))
         if nb_m is None or nb_m.shape[0] == 0:
             return force, jac
-        m = self.model
-        d = (nb_m - p_m).reshape(-1, 3)
-        k_nb = nb_m.shape[0]
-        force[:, self.component] = (m.kernel(d, m.support_m) @ m.weights).reshape(k_nb, s).sum(axis=0)
-        jac[:, self.component, :] = -m.mean_gradient(d).reshape(k_nb, s, 3).sum(axis=0)
+        for model, nb in zip(self._per_neighbour(nb_m.shape[0]), nb_m):
+            d = nb - p_m
+            c = int(model.output_component)
+            force[:, c] += model.kernel(d, model.support_m) @ model.weights
+            jac[:, c, :] -= model.mean_gradient(d)
         return force, jac

@@ -200,14 +200,16 @@ def _belief(mpc_params: MpcParams, vehicle: Optional[str]) -> MpcParams:
 
 
 def _make_controller(drone: str, role: str, gp_model, fly: FlyParams, mpc_params: MpcParams,
-                     nmpc_params: Optional[NmpcParams]) -> DroneController:
-    """The DroneController of one drone for ``role`` (not ``pid``)."""
+                     nmpc_params: Optional[NmpcParams], vehicle_types: dict[str, str]) -> DroneController:
+    """The DroneController of one drone for ``role`` (not ``pid``); ``vehicle_types`` picks each
+    neighbour's component of a swarm model for MPC-FullGP."""
     if role in ("mpc_lingp", "mpc_fullgp"):
         from lingp_mpc_ros.control.nmpc import NonlinearMpcController
 
         variant = "lingp" if role == "mpc_lingp" else "fullgp"
         core = NonlinearMpcController(mpc_params, nmpc_params, variant=variant,
-                                      force_model=gp_model if variant == "fullgp" else None)
+                                      force_model=gp_model if variant == "fullgp" else None,
+                                      drone=drone, vehicle_types=vehicle_types)
         # FullGP evaluates its own GP along the horizon: the LinGP stream is not its input.
         return DroneController(drone, core, "linmpc_lingp" if variant == "lingp" else "linmpc", fly.controller)
     core = LinMpcController(mpc_params)
@@ -256,7 +258,7 @@ def _fly(sim, cfg, plan, roles, controller, preset, seed, gp_model, fly, mpc_par
     for d in names:
         if roles[d] != "pid":
             belief = _belief(mpc_params, plan.vehicles.get(d))
-            mpcs[d] = _make_controller(d, roles[d], gp_model, fly, belief, nmpc_params)
+            mpcs[d] = _make_controller(d, roles[d], gp_model, fly, belief, nmpc_params, vehicle_types)
     neighbours = {d: [m for m in names if m != d] for d in names}
 
     steps = int(round(plan.duration_s / dt))

@@ -18,6 +18,7 @@ from typing import Mapping, Optional, Sequence
 import numpy as np
 
 from lingp_mpc_ros.control import ControlResult, LinMpcController
+from lingp_mpc_ros.control.nmpc import NonlinearMpcController
 from lingp_mpc_ros.errors import ParameterError
 from lingp_mpc_ros.roles.fly_params import ControllerParams
 from lingp_mpc_ros.interfaces.lingp_msgs import StampedLinGP
@@ -53,7 +54,7 @@ class DroneController:
         Age limits (s, sim time).
     """
 
-    def __init__(self, drone: str, mpc: LinMpcController, controller: str, params: ControllerParams | None = None) -> None:
+    def __init__(self, drone: str, mpc: LinMpcController | NonlinearMpcController, controller: str, params: ControllerParams | None = None) -> None:
         if controller not in CONTROLLERS:
             raise ParameterError(f"controller = {controller!r}: expected one of {CONTROLLERS}")
         self.drone = drone
@@ -130,7 +131,11 @@ class DroneController:
                 paths[name] = path
         lingp, used, age, failsafe, message = self._lingp_for_step(t_s, bool(neighbours), list(paths))
         nb = np.stack(list(paths.values())) if paths else None
-        res = self.mpc.step(t_s, x, ref, nb, lingp)
+        if isinstance(self.mpc, NonlinearMpcController):
+            # MPC-FullGP evaluates each neighbour's own type-pair GP: it needs to know who is who.
+            res = self.mpc.step(t_s, x, ref, nb, lingp, neighbour_names=tuple(paths))
+        else:
+            res = self.mpc.step(t_s, x, ref, nb, lingp)
         if res.fallback_used:
             failsafe, message = FAILSAFE_LQR, f"QP failed ({res.status}): clamped LQR"
         status = ControllerStatus(t_s, self.drone, self.controller, x[0:3] - ref[0, 0:3], res.solve_time_s,

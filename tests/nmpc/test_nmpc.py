@@ -225,3 +225,77 @@ def test_sqp_out_of_iterations_reports_failure_and_uses_the_iterate():
     lo, hi = params.model.input_bounds_radps2
     np.testing.assert_allclose(res.u_sq, np.clip(res.predicted_inputs_sq[0], lo, hi), rtol=1e-12)
     assert res.primal_residual > 1e-6  # the nonlinear defect the missing iterations would have closed
+
+
+def _se_mean(d, support, weights, variance, lengthscale):
+    """Hand-written SE-kernel GP mean at offsets d (S, 3): sum_m w_m s2 exp(-|(d - s_m) / l|^2 / 2)."""
+    r = (d[:, None, :] - support[None]) / np.asarray(lengthscale)
+    return (variance * np.exp(-0.5 * np.sum(r**2, axis=2))) @ weights
+
+
+# Two type-pair components with different fields: a small drone under a small one, and under a large one.
+_PAIRS = {("small", "small"): (np.array([[0.0, 0.0, 0.3], [0.05, 0.0, 0.45]]), np.array([-0.08, 0.03]), 0.9, [0.1, 0.1, 0.2]),
+          ("small", "large"): (np.array([[0.0, 0.02, 0.35]]), np.array([-0.3]), 1.1, [0.15, 0.12, 0.25])}
+
+
+def _pair_model():
+    from lingp_mpc_ros.gp.swarm_model import SwarmForceModel
+
+    comps = {k: GPModel(SquaredExponential(s2, ls), sup, w, np.zeros((w.size, w.size)), 1e-6, 2, 0, "exact")
+             for k, (sup, w, s2, ls) in _PAIRS.items()}
+    return SwarmForceModel(comps)
+
+
+def _true_pair_force(p, nb, sources):
+    """(S,) f_z on the small receiver at p (S, 3): each neighbour's own component, summed."""
+    return sum(_se_mean(nb[j] - p, *_PAIRS[("small", src)]) for j, src in enumerate(sources))
+
+
+def test_fullgp_sums_each_neighbours_own_type_pair_component():
+    """Force and Jacobian of the per-neighbour GP sum vs the hand-written sum and its central differences."""
+    from lingp_mpc_ros.control.nmpc_force import FullGpForce
+
+    model = _pair_model()
+    rng = np.random.default_rng(3)
+    p = rng.normal(size=(5, 3)) * 0.05 + [0.0, 0.0, 1.0]
+    nb = np.stack([p + [0.02, 0.0, 0.32], p + [-0.03, 0.04, 0.4]]) + rng.normal(size=(2, 5, 3)) * 0.02
+    sources = ("small", "large")
+    force, jac = FullGpForce([model.component("small", s) for s in sources]).evaluate(p, nb)
+    truth = _true_pair_force(p, nb, sources)
+    np.testing.assert_allclose(force[:, 2], truth, rtol=1e-12, atol=1e-15)
+    assert np.all(force[:, 0:2] == 0.0)
+    assert np.min(np.abs(truth - _true_pair_force(p, nb, ("small", "small")))) > 1e-2, "premise: the pairs differ"
+    h = 1e-6  # central differences: error ~h^2 * f''' ~ 1e-10 N/m here, far below the 1e-7 bound
+    for c in range(3):
+        e = np.zeros(3)
+        e[c] = h
+        fd = (_true_pair_force(p + e, nb, sources) - _true_pair_force(p - e, nb, sources)) / (2 * h)
+        np.testing.assert_allclose(jac[:, 2, c], fd, atol=1e-7)
+
+
+def test_fullgp_controller_predicts_with_each_neighbours_component_by_name():
+    """The converged prediction satisfies x_k+1 = RK4(x_k, u_k, f_true(p_k)) with f_true the
+    hand-written sum of the named neighbours' components, and not with the components swapped."""
+    params = _params()
+    model = _pair_model()
+    types = {"me": "small", "a": "small", "b": "large"}
+    ctrl = NonlinearMpcController(params, _tight_nmpc("fullgp"), force_model=model, horizon=N, drone="me",
+                                  vehicle_types=types)
+    x0 = np.zeros(12)
+    x0[0:3] = [0.0, 0.0, 1.0]
+    nb = np.stack([np.tile([0.02, 0.0, 1.3], (N + 1, 1)), np.tile([-0.02, 0.03, 1.36], (N + 1, 1))])
+    res = ctrl.step(0.0, x0, _hover_ref(), nb, neighbour_names=("a", "b"))
+    assert res.success, res.status
+
+    def defect(sources):
+        xs, us = res.predicted_states, res.predicted_inputs_sq
+        f = _true_pair_force(xs[:-1, 0:3], nb[:, :N], sources)
+        nxt = np.array([rk4_step(xs[k], us[k], params.model, params.control_period_s, [0.0, 0.0, f[k]]) for k in range(N)])
+        return float(np.max(np.abs(nxt - xs[1:])))
+
+    # SQP tolerance 1e-6 on the defect (state units); measured 2e-10 with the right assignment and
+    # 5e-3 with the components swapped (f_z differs by 14 mN).
+    assert defect(("small", "large")) < 1e-6
+    assert defect(("large", "small")) > 1e-4
+    with pytest.raises(ParameterError, match="neighbour_names"):
+        ctrl.step(0.0, x0, _hover_ref(), nb, neighbour_names=("a",))
