@@ -16,3 +16,12 @@
       n_seeds: 1
       n_episodes: 4
       dz_m: [0.5, 0.4, 0.3, 0.2]
+    swarm:                          # lingp table --scenario NAME (issue 13): every drone flies the row's
+                                    # controller; the GP rows use the GP fitted from lingp collect of the
+                                    # same scenario, seed and dz
+      scenarios: [swap_sss, swap_sls]   # accepted --scenario values (params/planner.yaml scenarios)
+      n_seeds: 3                    # seeds 0..n_seeds-1 (--seeds overrides)
+      dz_m: [0.3]                   # the table's columns: the scenario's height step (m)
+      quick:                        # lingp table --scenario NAME --quick
+        n_seeds: 1
+        dz_m: [0.3]

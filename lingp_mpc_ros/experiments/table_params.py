@@ -45,6 +45,43 @@ class QuickParams:
 
 
 @dataclasses.dataclass(frozen=True)
+class SwarmQuickParams:
+    """The ``--quick`` budget of a swarm table: seeds and columns (m)."""
+
+    n_seeds: int = 1
+    dz_m: tuple = (0.3,)
+
+    def __post_init__(self) -> None:
+        _count("table.swarm.quick", "n_seeds", self.n_seeds, 1)
+        object.__setattr__(self, "dz_m", _dz_list("table.swarm.quick", self.dz_m))
+
+
+@dataclasses.dataclass(frozen=True)
+class SwarmTableParams:
+    """``lingp table --scenario NAME`` settings (params/table.yaml ``swarm``)."""
+
+    scenarios: tuple = ("swap_sss", "swap_sls")
+    n_seeds: int = 3
+    dz_m: tuple = (0.3,)
+    quick: SwarmQuickParams = SwarmQuickParams()
+
+    def __post_init__(self) -> None:
+        from lingp_mpc_ros.planning.scenarios import SWARM_SCENARIOS
+
+        names = (self.scenarios,) if isinstance(self.scenarios, str) else tuple(self.scenarios)
+        if not names or any(n not in SWARM_SCENARIOS for n in names):
+            raise ParameterError(f"table.swarm.scenarios = {self.scenarios!r}: expected a non-empty list of "
+                                 f"{SWARM_SCENARIOS}")
+        object.__setattr__(self, "scenarios", names)
+        _count("table.swarm", "n_seeds", self.n_seeds, 1)
+        object.__setattr__(self, "dz_m", _dz_list("table.swarm", self.dz_m))
+
+    def for_quick(self) -> "SwarmTableParams":
+        """These parameters with the ``quick`` budget."""
+        return dataclasses.replace(self, n_seeds=self.quick.n_seeds, dz_m=self.quick.dz_m)
+
+
+@dataclasses.dataclass(frozen=True)
 class TableParams:
     """``lingp table`` settings; see params/table.yaml for each field's meaning."""
 
@@ -56,6 +93,7 @@ class TableParams:
     upper_controller: str = "linmpc"
     episode: EpisodeParams = EpisodeParams()
     quick: QuickParams = QuickParams()
+    swarm: SwarmTableParams = SwarmTableParams()
 
     def __post_init__(self) -> None:
         if self.preset not in PRESETS:
@@ -71,10 +109,11 @@ class TableParams:
     def for_quick(self) -> "TableParams":
         """These parameters with the ``quick`` budget."""
         q = self.quick
-        return dataclasses.replace(self, n_seeds=q.n_seeds, n_episodes=q.n_episodes, dz_m=q.dz_m)
+        return dataclasses.replace(self, n_seeds=q.n_seeds, n_episodes=q.n_episodes, dz_m=q.dz_m,
+                                   swarm=self.swarm.for_quick())
 
 
-_NESTED = {"episode": EpisodeParams, "quick": QuickParams}
+_NESTED = {"episode": EpisodeParams, "quick": QuickParams, "swarm": SwarmTableParams}
 
 
 def table_params_from_mapping(values: Mapping[str, Any], where: str) -> TableParams:

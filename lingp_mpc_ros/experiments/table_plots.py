@@ -1,4 +1,5 @@
-"""The figures of ``lingp table``: z tracking per dz (tracking.png) and the BO curve (bo_curve.png)."""
+"""The figures of ``lingp table``: z tracking per dz (tracking.png), the BO curve (bo_curve.png) and
+the swarm tables' z errors (table_<scenario>.png)."""
 
 from __future__ import annotations
 
@@ -66,6 +67,28 @@ def plot_bo_curve(result, path: Path) -> None:
     ax.set_title(f"Sampling: BO vs random, preset {result.preset}")
     ax.grid(alpha=0.3)
     ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_swarm_tracking(traces: dict, title: str, path: Path) -> None:
+    """One panel per drone: z - z_ref (mm) over time for every row; ``traces`` maps a row's label to
+    the arrays of its cell's trace.npz (t_s (K,), names (n,), z_m and z_ref_m (K, n), metric_window_s)."""
+    plt = _pyplot()
+    first = next(iter(traces.values()))
+    names = [str(n) for n in first["names"]]
+    fig, axes = plt.subplots(1, len(names), figsize=(4.2 * len(names), 3.6), sharey=True, squeeze=False)
+    for i, (ax, name) in enumerate(zip(axes[0], names)):
+        for label, tr in traces.items():
+            ax.plot(tr["t_s"], (tr["z_m"][:, i] - tr["z_ref_m"][:, i]) * 1e3, lw=1.0, label=label)
+        ax.axvspan(*first["metric_window_s"], color="0.9", zorder=0)
+        ax.set_title(name)
+        ax.set_xlabel("t (s)")
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("z - z_ref (mm); shaded: metric window")
+    axes[0][-1].legend(fontsize=7, loc="lower left")
+    fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
