@@ -33,6 +33,7 @@ from typing import Callable, Optional
 import numpy as np
 
 from lingp_mpc_ros.errors import DataError, ParameterError
+from lingp_mpc_ros.experiments.table import seed_stats
 from lingp_mpc_ros.planning import PlannerParams
 
 COLLECT = "collect"
@@ -91,10 +92,11 @@ class SwarmCell:
         return dataclasses.replace(self.planner, scenarios=dataclasses.replace(scenarios, **{self.scenario: params}))
 
 
-def swarm_cells(scenario: str, seeds: int, dz_m, preset: str, planner: PlannerParams) -> list[SwarmCell]:
-    """The grid of one swarm table: per (dz, seed) its collect cell, then one cell per row."""
+def swarm_cells(scenario: str, n_seeds: int, dz_m, preset: str, planner: PlannerParams) -> list[SwarmCell]:
+    """The grid of one swarm table, seeds 0..n_seeds-1: per (dz, seed) its collect cell, then one
+    cell per row."""
     return [SwarmCell(scenario, row, seed, preset, float(dz), planner)
-            for dz in dz_m for seed in range(seeds) for row in (COLLECT,) + tuple(_ROW)]
+            for dz in dz_m for seed in range(n_seeds) for row in (COLLECT,) + tuple(_ROW)]
 
 
 def _cell_dir(cell: SwarmCell, out_dir: Path) -> Path:
@@ -159,11 +161,6 @@ def run_swarm_cell(cell: SwarmCell, out_dir: Path) -> dict:
     return result
 
 
-def _stats(values) -> dict:
-    v = np.asarray(values, dtype=float)
-    return {"mean": float(v.mean()), "std": float(v.std(ddof=1)) if v.size > 1 else 0.0, "values": v.tolist()}
-
-
 def merge_swarm_cells(results: list[dict], min_separation_constraint_m: float) -> dict:
     """The swarm table (``table_<scenario>.json``) from the results of one grid's cells.
 
@@ -191,8 +188,8 @@ def merge_swarm_cells(results: list[dict], min_separation_constraint_m: float) -
         for dz in dzs:
             cells = [flown[(row.key, dz, s)] for s in seeds]
             columns[f"{dz:g}"] = {
-                "rms_z_error_by_drone_m": {d: _stats([c["rms_z_error_by_drone_m"][d] for c in cells]) for d in vehicles},
-                "worst_rms_z_error_m": _stats([c["worst_rms_z_error_m"] for c in cells]),
+                "rms_z_error_by_drone_m": {d: seed_stats([c["rms_z_error_by_drone_m"][d] for c in cells]) for d in vehicles},
+                "worst_rms_z_error_m": seed_stats([c["worst_rms_z_error_m"] for c in cells]),
                 "worst_drone": [c["worst_drone"] for c in cells],
                 "min_separation_m": min(c["min_separation_m"] for c in cells),
                 "step_time_median_s": float(np.median([c["step_time_median_s"] for c in cells])),
@@ -214,7 +211,7 @@ def merge_swarm_cells(results: list[dict], min_separation_constraint_m: float) -
             "wall_time_s": float(sum(r["cell_wall_time_s"] for r in results))}
 
 
-def run_swarm_table(scenario: str, seeds: int, dz_m, preset: str, out_dir: Path, planner: Optional[PlannerParams] = None,
+def run_swarm_table(scenario: str, n_seeds: int, dz_m, preset: str, out_dir: Path, planner: Optional[PlannerParams] = None,
                     progress: Optional[Callable[[str], None]] = None) -> dict:
     """Run every cell of the grid in order, in this process, and merge them (see the module docstring)."""
     from lingp_mpc_ros.control import load_mpc_params
@@ -222,7 +219,7 @@ def run_swarm_table(scenario: str, seeds: int, dz_m, preset: str, out_dir: Path,
 
     progress = progress or (lambda _msg: None)
     results = []
-    for cell in swarm_cells(scenario, seeds, dz_m, preset, planner or load_planner_params()):
+    for cell in swarm_cells(scenario, n_seeds, dz_m, preset, planner or load_planner_params()):
         res = run_swarm_cell(cell, out_dir)
         results.append(res)
         what = (f"fit on {res['samples']} samples" if cell.row == COLLECT else

@@ -72,6 +72,12 @@ ROWS = (
 PAPER_STEP_TIME_S = {"linmpc_lingp_bo": 0.009, "mpc_lingp": 0.3, "mpc_fullgp": 0.87, "pid": 0.0002}
 
 
+def seed_stats(values) -> dict:
+    """Mean, sample std (0 for one seed) and the values over seeds, as plain floats."""
+    v = np.asarray(values, dtype=float)
+    return {"mean": float(v.mean()), "std": float(v.std(ddof=1)) if v.size > 1 else 0.0, "values": v.tolist()}
+
+
 @dataclasses.dataclass(frozen=True)
 class CellResult:
     """One (row, dz) cell over seeds.
@@ -93,13 +99,9 @@ class CellResult:
     solver_failures: int
 
     def to_dict(self) -> dict:
-        def stats(v: np.ndarray) -> dict:
-            return {"mean": float(np.mean(v)), "std": float(np.std(v, ddof=1)) if v.size > 1 else 0.0,
-                    "values": [float(x) for x in v]}
-
-        rms = stats(self.rms_z_m)
+        rms = seed_stats(self.rms_z_m)
         return {"mean": rms["mean"], "std": rms["std"], "n_seeds": int(self.rms_z_m.size), "values": rms["values"],
-                "max_abs_z_error_m": stats(self.max_abs_z_m), "mean_abs_z_error_m": stats(self.mean_abs_z_m),
+                "max_abs_z_error_m": seed_stats(self.max_abs_z_m), "mean_abs_z_error_m": seed_stats(self.mean_abs_z_m),
                 "step_time_median_s": self.step_time_median_s, "solver_failures": self.solver_failures}
 
 
