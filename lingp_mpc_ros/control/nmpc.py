@@ -124,8 +124,10 @@ class NonlinearMpcController:
         if self.variant == "lingp":
             return NoForce() if lingp is None else LinGpForce(lingp[0], lingp[1])
         model = self.force_model
-        if model is None or isinstance(model, GPModel):
-            return NoForce() if model is None else FullGpForce(model)
+        if model is None or k_nb == 0:
+            return NoForce()
+        if isinstance(model, GPModel):
+            return FullGpForce(model)
         if neighbour_names is None:
             neighbour_names = ("",) * k_nb  # unnamed: wildcard sources (a one-component model resolves)
         elif len(neighbour_names) != k_nb:

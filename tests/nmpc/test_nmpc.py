@@ -299,3 +299,8 @@ def test_fullgp_controller_predicts_with_each_neighbours_component_by_name():
     assert defect(("large", "small")) > 1e-4
     with pytest.raises(ParameterError, match="neighbour_names"):
         ctrl.step(0.0, x0, _hover_ref(), nb, neighbour_names=("a",))
+    # No neighbour in range (e.g. no fresh pose yet): no force, as the nominal NMPC.
+    alone = NonlinearMpcController(params, _tight_nmpc("fullgp"), force_model=model, horizon=N, drone="me",
+                                   vehicle_types=types).step(0.0, x0, _hover_ref(), None, neighbour_names=())
+    nominal = NonlinearMpcController(params, _tight_nmpc("fullgp"), horizon=N).step(0.0, x0, _hover_ref())
+    assert alone.success and np.array_equal(alone.u_sq, nominal.u_sq)
