@@ -30,6 +30,7 @@ from lingp_mpc_ros.bag import BagWriter
 from lingp_mpc_ros.control import LinMpcController, MpcParams, load_mpc_params
 from lingp_mpc_ros.errors import ParameterError
 from lingp_mpc_ros.roles.drone_controller import DroneController
+from lingp_mpc_ros.control.mpc_params import mpc_params_for_vehicle
 from lingp_mpc_ros.control.nmpc_params import NmpcParams
 from lingp_mpc_ros.roles.fly_params import FlyParams, load_fly_params
 from lingp_mpc_ros.roles.force_estimator import ForceEstimatorCore
@@ -41,7 +42,7 @@ from lingp_mpc_ros.gp.swarm_model import SwarmForceModel
 from lingp_mpc_ros.interfaces import topics
 from lingp_mpc_ros.interfaces.command_msgs import motor_command_from_msg, motor_command_msg, position_setpoint_msg
 from lingp_mpc_ros.interfaces.fields import seconds_to_ns
-from lingp_mpc_ros.interfaces.gp_model_msgs import gp_model_from_msg, gp_model_msg
+from lingp_mpc_ros.interfaces.gp_model_msgs import force_model_from_msg, force_model_msg
 from lingp_mpc_ros.interfaces.lingp_msgs import LinGPTerm, StampedLinGP, lingp_from_msg, lingp_msg
 from lingp_mpc_ros.interfaces.reference_msgs import trajectory_reference_msg
 from lingp_mpc_ros.interfaces.state_msgs import (
@@ -160,9 +161,7 @@ def run_flight(plan: FlightPlan, controller: str, preset: str = "realistic", see
     mpc_params = mpc_params or load_mpc_params()
     if plan.vehicles:
         # A swarm scenario: the simulator flies exactly the plan's drones, of the plan's types.
-        swarm = {d: {"model": vehicle, "start_position_m": [float(v) for v in plan.tracks[d].at(0.0)[0, 0:3]]}
-                 for d, vehicle in plan.vehicles.items()}
-        sim_extra_overrides = {**(sim_extra_overrides or {}), "drones": swarm}
+        sim_extra_overrides = {**(sim_extra_overrides or {}), "drones": plan.sim_drones()}
     cfg = load_sim_config(overrides=sim_overrides(preset, sim_extra_overrides))
     dt = cfg.control_dt_s
     if abs(mpc_params.control_period_s - dt) > 1e-12:
@@ -187,16 +186,6 @@ def run_flight(plan: FlightPlan, controller: str, preset: str = "realistic", see
     finally:
         record.close()
         sim.close()
-
-
-def _belief(mpc_params: MpcParams, vehicle: Optional[str]) -> MpcParams:
-    """``mpc_params`` with the model of vehicle type ``vehicle`` (None: params/mpc.yaml's own)."""
-    if vehicle is None:
-        return mpc_params
-    from lingp_mpc_ros.model.quad_params import quadrotor_params_for
-
-    model = quadrotor_params_for(vehicle, {"gravity_mps2": mpc_params.model.gravity_mps2})
-    return dataclasses.replace(mpc_params, model=model)
 
 
 def _make_controller(drone: str, role: str, gp_model, fly: FlyParams, mpc_params: MpcParams,
@@ -240,22 +229,20 @@ def _fly(sim, cfg, plan, roles, controller, preset, seed, gp_model, fly, mpc_par
         gp_model = _single_component(gp_model)
         version = max(int(gp_model.model_version), 1)  # version 0 means "no model yet"
         if isinstance(gp_model, SwarmForceModel):
-            # Several type pairs: the GPModel message carries one component, so this model
-            # goes to the linearizer directly and the bag has no /gp/model.
             gp_model = gp_model.with_model_version(version)
-            linearizer.set_model(gp_model)
         else:
             gp_model = dataclasses.replace(gp_model, model_version=version)
-            msg = gp_model_msg(gp_model, 0.0)
-            record(topics.GP_MODEL, "gp_model", msg, 0.0)
-            linearizer.set_model(gp_model_from_msg(msg))
+        # Through the message, as in the graph (GPForceModel: one GP per type pair).
+        msg = force_model_msg(gp_model, 0.0)
+        record(topics.GP_MODEL, "gp_model", msg, 0.0)
+        linearizer.set_model(force_model_from_msg(msg))
     for d in names:
         record(topics.drone_topic(d, "reference"), "reference", trajectory_reference_msg(tracks[d]), 0.0)
 
     mpcs: dict[str, DroneController] = {}
     for d in names:
         if roles[d] != "pid":
-            belief = _belief(mpc_params, plan.vehicles.get(d))
+            belief = mpc_params_for_vehicle(mpc_params, plan.vehicles.get(d))
             mpcs[d] = _make_controller(d, roles[d], gp_model, fly, belief, nmpc_params)
     neighbours = {d: [m for m in names if m != d] for d in names}
 

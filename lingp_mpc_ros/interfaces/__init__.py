@@ -15,7 +15,9 @@ from lingp_mpc_ros.interfaces.command_msgs import (
     trajectory_point, trajectory_point_from_msg,
 )
 from lingp_mpc_ros.interfaces.fields import fill_ros_message, get, seconds_to_ns, stamp_from_header
-from lingp_mpc_ros.interfaces.gp_model_msgs import gp_model_dict_from_msg, gp_model_from_msg, gp_model_msg
+from lingp_mpc_ros.interfaces.gp_model_msgs import (
+    force_model_from_msg, force_model_msg, gp_model_dict_from_msg, gp_model_from_msg, gp_model_msg,
+)
 from lingp_mpc_ros.interfaces.lingp_msgs import LinGPTerm, StampedLinGP, lingp_from_msg, lingp_msg, lingp_terms
 from lingp_mpc_ros.interfaces.reference_msgs import ReferenceTrack, trajectory_reference_from_msg, trajectory_reference_msg
 from lingp_mpc_ros.interfaces.state_msgs import (
@@ -31,7 +33,7 @@ from lingp_mpc_ros.interfaces.topics import CLOCK, GP_MODEL, TYPES, drone_of_top
 __all__ = [
     "CLOCK", "FAILSAFE_HOLD", "FAILSAFE_LQR", "FAILSAFE_NOMINAL_MPC", "FAILSAFE_NONE", "GP_MODEL", "TYPES",
     "ControllerStatus", "LinGPTerm", "ReferenceTrack", "StampedLinGP", "clock_from_msg", "clock_msg",
-    "drone_of_topic", "drone_topic", "fill_ros_message", "get", "gp_model_dict_from_msg", "gp_model_from_msg",
+    "drone_of_topic", "drone_topic", "fill_ros_message", "force_model_from_msg", "force_model_msg", "get", "gp_model_dict_from_msg", "gp_model_from_msg",
     "gp_model_msg", "lingp_from_msg", "lingp_msg", "lingp_terms", "motor_command_from_msg", "motor_command_msg",
     "odometry_bytes", "odometry_from_msg", "odometry_from_raw", "odometry_from_state", "odometry_msg", "pose_bytes", "pose_from_msg", "pose_msg",
     "position_setpoint_from_msg", "position_setpoint_msg",

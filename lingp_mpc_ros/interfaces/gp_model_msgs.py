@@ -1,4 +1,13 @@
-"""GPModel message <-> :meth:`lingp_mpc_ros.gp.GPModel.to_dict` (1:1, and back).
+"""GPModel / GPForceModel messages <-> :class:`~lingp_mpc_ros.gp.GPModel` / :class:`~lingp_mpc_ros.gp.swarm_model.SwarmForceModel`.
+
+``/gp/model`` carries a GPForceModel: one GPModel component per (receiver type, source type)
+(``receiver_type`` / ``source_type``, "*" = any). A single GPModel is the ("*", "*")
+component; a bag of an earlier version, whose ``/gp/model`` is a bare GPModel, reads as that
+one component (:func:`force_model_from_msg` takes either). The joint posterior variance of
+the components and their fit support are not carried: the linearizer uses each component's
+own variance matrix.
+
+GPModel message <-> :meth:`lingp_mpc_ros.gp.GPModel.to_dict` (1:1, and back).
 
 Mapping (dict key -> message field):
 
@@ -17,20 +26,25 @@ The log/exp and sqrt/square conversions round-trip to within a few ulp, not bit 
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any, Mapping
 
 import numpy as np
 
 from lingp_mpc_ros.errors import DataError
 from lingp_mpc_ros.gp.model import MODEL_FORMAT_VERSION, GPModel
+from lingp_mpc_ros.gp.set_kernel import ANY_TYPE
+from lingp_mpc_ros.gp.swarm_model import SwarmForceModel
 from lingp_mpc_ros.interfaces.fields import float_array, get, header
 
 _COMPONENTS = ("x", "y", "z")
 _APPROX = {"sparse": "dtc", "exact": "exact"}
 
 
-def gp_model_msg(model: GPModel | Mapping[str, Any], t_s: float, n_samples: int = 0) -> dict:
-    """``lingp_mpc_msgs/GPModel`` from a model (or its ``to_dict()``), stamped at sim time ``t_s``."""
+def gp_model_msg(model: GPModel | Mapping[str, Any], t_s: float, n_samples: int = 0,
+                 receiver_type: str = ANY_TYPE, source_type: str = ANY_TYPE) -> dict:
+    """``lingp_mpc_msgs/GPModel`` from a model (or its ``to_dict()``), stamped at sim time ``t_s``,
+    as the component of (``receiver_type``, ``source_type``)."""
     d = model.to_dict() if isinstance(model, GPModel) else dict(model)
     z = np.asarray(d["inducing_inputs_m"], dtype=float)
     if d["method"] not in _APPROX:
@@ -50,6 +64,8 @@ def gp_model_msg(model: GPModel | Mapping[str, Any], t_s: float, n_samples: int 
         "variance_matrix": [float(v) for v in np.asarray(d["variance_matrix"], dtype=float).reshape(-1)],
         "output_mean_n": [0.0],
         "n_samples": int(n_samples),
+        "receiver_type": str(receiver_type),
+        "source_type": str(source_type),
     }
 
 
@@ -99,3 +115,51 @@ def gp_model_dict_from_msg(msg: Any) -> dict[str, Any]:
 def gp_model_from_msg(msg: Any) -> GPModel:
     """The :class:`GPModel` of a GPModel message."""
     return GPModel.from_dict(gp_model_dict_from_msg(msg))
+
+
+def component_key_of_msg(msg: Any) -> tuple[str, str]:
+    """(receiver type, source type) of a GPModel message; "" (or a message without the fields) = "*"."""
+    return tuple(str(getattr(msg, f, None) or (msg.get(f) if isinstance(msg, dict) else "") or ANY_TYPE)
+                 for f in ("receiver_type", "source_type"))
+
+
+def force_model_msg(model: GPModel | SwarmForceModel, t_s: float, n_samples: int = 0) -> dict:
+    """``lingp_mpc_msgs/GPForceModel`` of a swarm model (a single GPModel: its ("*", "*") component)."""
+    if isinstance(model, GPModel):
+        model = SwarmForceModel({(ANY_TYPE, ANY_TYPE): model}, model_version=model.model_version)
+    version = int(model.model_version)
+    return {
+        "header": header(t_s, "world"),
+        "version": version,
+        "n_samples": int(n_samples),
+        "components": [gp_model_msg(dataclasses.replace(m, model_version=version), t_s, n_samples, r, s)
+                       for (r, s), m in model.components.items()],
+    }
+
+
+def force_model_from_msg(msg: Any) -> SwarmForceModel:
+    """The :class:`SwarmForceModel` of a GPForceModel message, or of a bare GPModel one (older bags).
+
+    Errors name the component and the field.
+    """
+    if isinstance(msg, dict):
+        parts = msg.get("components")
+    else:
+        parts = getattr(msg, "components", None)
+    if parts is None:  # a bare GPModel: the pair model of an earlier version
+        model = gp_model_from_msg(msg)
+        return SwarmForceModel({(ANY_TYPE, ANY_TYPE): model}, model_version=model.model_version)
+    version = int(get(msg, "version"))
+    components = {}
+    for i, part in enumerate(parts):
+        key = component_key_of_msg(part)
+        if key in components:
+            raise DataError(f"GPForceModel.components[{i}]: pair {key} appears twice; expected one component per pair")
+        try:
+            model = gp_model_from_msg(part)
+        except DataError as exc:
+            raise DataError(f"GPForceModel.components[{i}] {key}: {exc}") from None
+        components[key] = dataclasses.replace(model, model_version=version)
+    if not components:
+        raise DataError("GPForceModel.components is empty: expected at least one (receiver_type, source_type) GP")
+    return SwarmForceModel(components, model_version=version)

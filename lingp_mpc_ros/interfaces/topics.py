@@ -17,7 +17,7 @@ TYPES = {
     "reference": "lingp_mpc_msgs/msg/TrajectoryReference",
     "lingp": "lingp_mpc_msgs/msg/LinearizedGP",
     "status": "lingp_mpc_msgs/msg/ControllerStatus",
-    "gp_model": "lingp_mpc_msgs/msg/GPModel",
+    "gp_model": "lingp_mpc_msgs/msg/GPForceModel",
 }
 
 

@@ -1,5 +1,6 @@
-# A fitted GP model of the interaction force f_a(d) (gp_force_estimator -> linearizer, /gp/model,
-# transient_local). Input d = p_neighbour - p_self [m, world]; outputs are world-frame force
+# A fitted GP model of the interaction force g(d) that one source drone exerts on a receiver:
+# one component of a GPForceModel (/gp/model), or a whole pair model on its own in bags of
+# earlier versions. Input d = p_neighbour - p_self [m, world]; outputs are world-frame force
 # components [N]. The predictive mean is mu(d) = output_mean_n + k(d, Z)^T weights.
 
 std_msgs/Header header             # stamp: sim time of the fit; frame_id: "world"
@@ -16,3 +17,5 @@ float64[] weights                  # row-major (M x len(outputs)) mean weights [
 float64[] variance_matrix          # row-major (M x M) matrix V with var(d) = k(d,d) - k(d,Z)^T V k(d,Z) [1/N^2]; empty = no variance
 float64[] output_mean_n            # constant prior mean per output [N]
 uint32 n_samples                   # number of training samples used in the fit
+string receiver_type               # vehicle type (params/vehicles.yaml) the force acts on; "*" or "" = any
+string source_type                 # vehicle type of the neighbour that causes it; "*" or "" = any

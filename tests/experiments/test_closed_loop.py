@@ -65,7 +65,7 @@ def test_fly_json_is_one_object_with_the_metric_keys(swaps):
 def test_fly_log_has_the_graph_topics_and_types_and_rosbags_reads_it(swaps):
     from rosbags.highlevel import AnyReader
 
-    expected = {"/clock": "rosgraph_msgs/msg/Clock", "/gp/model": "lingp_mpc_msgs/msg/GPModel"}
+    expected = {"/clock": "rosgraph_msgs/msg/Clock", "/gp/model": "lingp_mpc_msgs/msg/GPForceModel"}
     for d in ("cf1", "cf2"):
         expected.update({f"/{d}/pose": "geometry_msgs/msg/PoseStamped", f"/{d}/odom": "nav_msgs/msg/Odometry",
                          f"/{d}/cmd_motors": "lingp_mpc_msgs/msg/MotorCommand",

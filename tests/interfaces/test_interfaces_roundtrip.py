@@ -3,6 +3,8 @@ BagWriter.write_object + rosbags (an independent CDR reader); frames against han
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 
@@ -10,7 +12,9 @@ from lingp_mpc_ros import interfaces as itf
 from lingp_mpc_ros.bag import BagWriter
 from lingp_mpc_ros.gp.kernels import RationalQuadratic
 from lingp_mpc_ros.gp.lingp import linearize
+from lingp_mpc_ros.errors import DataError
 from lingp_mpc_ros.gp.model import GPModel
+from lingp_mpc_ros.gp.swarm_model import SwarmForceModel
 
 RNG = np.random.default_rng(7)
 
@@ -42,9 +46,23 @@ def _messages():
          track.points),
         ("lingp", itf.lingp_msg(lg), lambda m: _lingp_numbers(itf.lingp_from_msg(m)), _lingp_numbers(lg)),
         ("status", itf.status_msg(status), lambda m: _status_numbers(itf.status_from_msg(m)), _status_numbers(status)),
-        ("gp_model", itf.gp_model_msg(model, 3.0, n_samples=42),
-         lambda m: itf.gp_model_from_msg(m).predict(PROBE)[0], model.predict(PROBE)[0]),
+        ("gp_model", itf.force_model_msg(_swarm(), 3.0, n_samples=42),
+         lambda m: _swarm_numbers(itf.force_model_from_msg(m)), _swarm_numbers(_swarm())),
     ]
+
+
+@functools.lru_cache(maxsize=1)
+def _swarm() -> SwarmForceModel:
+    """Two type-pair components (the second another model), refit counter 4; the same on every call."""
+    return SwarmForceModel({("cf2x", "cf2x"): _model(), ("cf2x", "cf21_parrot"): _model()}, model_version=4)
+
+
+def _swarm_numbers(swarm: SwarmForceModel) -> np.ndarray:
+    """Version, then per component (in order) its pair's index and its predictive mean and variance at PROBE."""
+    keys = [("cf2x", "cf2x"), ("cf2x", "cf21_parrot")]
+    assert swarm.keys == keys
+    return np.concatenate([[swarm.model_version]] + [np.concatenate(swarm.components[k].predict(PROBE))
+                                                      for k in keys])
 
 
 PROBE = RNG.uniform(-0.3, 0.5, size=(20, 3))
@@ -139,3 +157,48 @@ def test_lingp_affine_for_keeps_the_predicted_neighbour_and_folds_the_others():
     d = np.array([0.01, -0.02, 0.31])
     # Force = cf2's affine model at d plus cf3's force at its own linearization point.
     np.testing.assert_allclose(d_mat @ d + c, a.force_n(d) + b.force_n(b.d0_m[0]), rtol=1e-12, atol=1e-15)
+
+
+def test_force_model_survives_rclpy_serialization_with_its_type_pairs():
+    from lingp_mpc_msgs.msg import GPForceModel
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    swarm = _swarm()
+    msg = itf.force_model_msg(swarm, 2.5, n_samples=300)
+    back = deserialize_message(serialize_message(itf.fill_ros_message(GPForceModel(), msg)), GPForceModel)
+    assert (back.version, back.n_samples, len(back.components)) == (4, 300, 2)
+    assert [(c.receiver_type, c.source_type) for c in back.components] == swarm.keys
+    got = itf.force_model_from_msg(back)
+    # Weights and supports are copied; hyper-parameters go through exp/log: a few ulp.
+    np.testing.assert_allclose(_swarm_numbers(got), _swarm_numbers(swarm), rtol=1e-12, atol=1e-15)
+    assert all(m.model_version == 4 for m in got.components.values())
+
+
+def test_a_single_gp_is_the_any_pair_component_and_an_old_bare_gp_model_message_reads_as_one():
+    from lingp_mpc_msgs.msg import GPModel as GPModelMsg
+
+    model = _model()
+    msg = itf.force_model_msg(model, 0.0)
+    assert [(c["receiver_type"], c["source_type"]) for c in msg["components"]] == [("*", "*")]
+    # A /gp/model of an earlier version: a bare GPModel, without the type fields set.
+    bare = itf.fill_ros_message(GPModelMsg(), itf.gp_model_msg(model, 0.0))
+    bare.receiver_type = bare.source_type = ""
+    for m in (msg, bare):
+        got = itf.force_model_from_msg(m)
+        assert got.keys == [("*", "*")] and got.model_version == 3
+        np.testing.assert_allclose(got.component("cf2x", "cf2x").predict(PROBE)[0], model.predict(PROBE)[0],
+                                   rtol=1e-12, atol=1e-15)
+
+
+def test_a_force_model_message_with_a_pair_twice_or_none_is_rejected_naming_it():
+    msg = itf.force_model_msg(_swarm(), 0.0)
+    msg["components"][1]["source_type"] = "cf2x"
+    with pytest.raises(DataError, match=r"components\[1\]: pair \('cf2x', 'cf2x'\) appears twice"):
+        itf.force_model_from_msg(msg)
+    msg["components"] = []
+    with pytest.raises(DataError, match="components is empty"):
+        itf.force_model_from_msg(msg)
+    msg = itf.force_model_msg(_swarm(), 0.0)
+    msg["components"][0]["weights"] = [0.0]
+    with pytest.raises(DataError, match=r"components\[0\] \('cf2x', 'cf2x'\): GPModel.weights"):
+        itf.force_model_from_msg(msg)
