@@ -177,3 +177,13 @@ def load_mpc_params(path: str | os.PathLike = "mpc.yaml", node_name: str = "mpc_
     """Read :class:`MpcParams` from a params file (default params/mpc.yaml, node /mpc_controller);
     ``control_period_s`` is params/timing.yaml's control period."""
     return mpc_params_from_mapping(node_params(path, node_name), f"{path}:/{node_name.lstrip('/')}")
+
+
+def mpc_params_for_vehicle(mpc_params: MpcParams, vehicle: str | None) -> MpcParams:
+    """``mpc_params`` believing vehicle type ``vehicle`` (params/vehicles.yaml; None or "": its own model)."""
+    if not vehicle:
+        return mpc_params
+    from lingp_mpc_ros.model.quad_params import quadrotor_params_for
+
+    model = quadrotor_params_for(vehicle, {"gravity_mps2": mpc_params.model.gravity_mps2})
+    return dataclasses.replace(mpc_params, model=model)

@@ -12,17 +12,18 @@ Inputs and what happens when they are bad:
   rests; the bridge waits for a listed drone); a malformed one is rejected and logged, the
   previous one stays;
 - the first answer waits up to ``startup_wait_s`` for the first LinGP (``linmpc_lingp``) and
-  the neighbour's reference, which are latched but may still be on their way;
+  every neighbour's reference, which are latched but may still be on their way;
 - ``/cfN/lingp``: at the LinGP ticks (``rate_hz`` of params/fly.yaml ``linearizer``) the node
   waits up to ``lingp_wait_s`` of wall time for that tick's LinGP, so lockstep runs are
   reproducible; older than ``lingp_max_age_s`` (0.3 s) or invalid -> nominal MPC, flagged;
-- ``/cfM/odom`` of the neighbour: tick k uses the sample of tick k-1, and waits up to
-  ``neighbour_wait_s`` of wall time for it (the bridge published it before stepping, but
-  DDS may hand it over after this drone's tick-k odometry), so lockstep runs are
-  reproducible; stale -> no neighbour prediction;
+- ``/cfM/odom`` of each of the ``neighbours`` (K >= 0): tick k uses the sample of tick k-1,
+  and waits up to ``neighbour_wait_s`` of wall time for all of them (the bridge published
+  them before stepping, but DDS may hand them over after this drone's tick-k odometry), so
+  lockstep runs are reproducible; stale -> no prediction for that neighbour;
 - a NaN or malformed own odometry -> the hover command and ``FAILSAFE_HOLD``.
 
-Parameters: params/nodes.yaml ``/mpc_controller`` (+ mpc.yaml, fly.yaml). ``controller``
+Parameters: params/nodes.yaml ``/mpc_controller`` (+ mpc.yaml, fly.yaml; ``vehicle`` replaces
+mpc.yaml's model by that type's of params/vehicles.yaml, the drone's own belief). ``controller``
 may be changed at run time (``ros2 param set``), e.g. by a supervisor between episodes.
 """
 
@@ -39,6 +40,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
 from lingp_mpc_ros.control import LinMpcController, load_mpc_params
+from lingp_mpc_ros.control.mpc_params import mpc_params_for_vehicle
 from lingp_mpc_ros.errors import LingpError, ParameterError
 from lingp_mpc_ros.roles.drone_controller import CONTROLLERS, DroneController
 from lingp_mpc_ros.roles.fly_params import load_fly_params
@@ -58,25 +60,30 @@ class MpcControllerNode(Node):
         super().__init__("mpc_controller", cli_args=cli_args)
         p = declare_parameters(self, "nodes.yaml", "mpc_controller")
         self.drone = str(p["drone"])
-        self.neighbour = str(p["neighbour"]) or None
+        self.neighbours = tuple(n for n in p["neighbours"] if n)
+        if self.drone in self.neighbours or len(set(self.neighbours)) != len(self.neighbours):
+            raise ParameterError(f"mpc_controller: parameter neighbours={list(self.neighbours)!r}: expected distinct "
+                                 f"drone names other than drone={self.drone!r}")
         controller = str(p["controller"])
         waits = TickWaits(float(p["lingp_wait_s"]), float(p["neighbour_wait_s"]), float(p["startup_wait_s"]))
         self._check_controller(controller)
         fly = load_fly_params()
-        mpc = LinMpcController(load_mpc_params())
+        mpc = LinMpcController(mpc_params_for_vehicle(load_mpc_params(), str(p["vehicle"])))
         self.dt_s = mpc.params.control_period_s
-        self.gate = TickGate(self.dt_s, 1.0 / fly.linearizer.rate_hz, waits, self.neighbour)
+        self.gate = TickGate(self.dt_s, 1.0 / fly.linearizer.rate_hz, waits, self.neighbours)
         self.core = DroneController(self.drone, mpc, controller if controller != "pid" else "linmpc", fly.controller)
         self.controller = controller
         self.reference = None
-        self.neighbour_reference = None
-        self._neighbour_odoms: list[tuple[float, np.ndarray]] = []
+        self.neighbour_references: dict[str, object] = {n: None for n in self.neighbours}
+        self._neighbour_odoms: dict[str, list[tuple[float, np.ndarray]]] = {n: [] for n in self.neighbours}
         self._unanswered: Optional[bytes] = None  # a serialized Odometry
 
         # The inputs of a tick may arrive in any order: the gate holds the tick until they are there.
-        if self.neighbour:
-            self.create_subscription(Odometry, f"/{self.neighbour}/odom", self._on_neighbour_odom, LOCKSTEP_QOS, raw=True)
-            self.create_subscription(TrajectoryReference, f"/{self.neighbour}/reference", self._on_neighbour_reference, LATCHED_QOS)
+        for n in self.neighbours:
+            self.create_subscription(Odometry, f"/{n}/odom", lambda m, n=n: self._on_neighbour_odom(n, m), LOCKSTEP_QOS,
+                                     raw=True)
+            self.create_subscription(TrajectoryReference, f"/{n}/reference", lambda m, n=n: self._on_neighbour_reference(n, m),
+                                     LATCHED_QOS)
         self.create_subscription(TrajectoryReference, f"/{self.drone}/reference", self._on_reference, LATCHED_QOS)
         self.create_subscription(LinearizedGP, f"/{self.drone}/lingp", self._on_lingp, LOCKSTEP_QOS)
         # Odometry arrives serialized and is read by interfaces.cdr_state: the 100 Hz path.
@@ -120,22 +127,23 @@ class MpcControllerNode(Node):
             odom, self._unanswered = self._unanswered, None
             self._on_odom(odom)
 
-    def _on_neighbour_reference(self, msg: TrajectoryReference) -> None:
+    def _on_neighbour_reference(self, neighbour: str, msg: TrajectoryReference) -> None:
         try:
-            self.neighbour_reference = trajectory_reference_from_msg(msg)
+            self.neighbour_references[neighbour] = trajectory_reference_from_msg(msg)
         except LingpError as exc:
-            self.get_logger().error(f"{self.drone}: rejected a malformed reference of {self.neighbour} ({exc})")
+            self.get_logger().error(f"{self.drone}: rejected a malformed reference of {neighbour} ({exc})")
             return
-        self._answer(self.gate.note_neighbour_reference(self._uses_lingp))
+        self._answer(self.gate.note_neighbour_reference(neighbour, self._uses_lingp))
 
-    def _on_neighbour_odom(self, data: bytes) -> None:
+    def _on_neighbour_odom(self, neighbour: str, data: bytes) -> None:
         try:
             t_s, x = state_from_raw_odometry(data)
         except LingpError:
             return  # a broken neighbour state is simply not used; the prediction goes stale
-        self._neighbour_odoms.append((t_s, x[0:3]))
-        del self._neighbour_odoms[:-4]
-        self._answer(self.gate.note_neighbour_odometry(t_s, self._uses_lingp))
+        odoms = self._neighbour_odoms[neighbour]
+        odoms.append((t_s, x[0:3]))
+        del odoms[:-4]
+        self._answer(self.gate.note_neighbour_odometry(neighbour, t_s, self._uses_lingp))
 
     def _on_lingp(self, msg: LinearizedGP) -> None:
         try:
@@ -192,16 +200,16 @@ class MpcControllerNode(Node):
     def _control(self, t_s: float, x: np.ndarray) -> None:
         """Answer the tick at ``t_s`` (s) for the state ``x`` (12,) (NaN when the odometry was bad)."""
         self.gate.mark_answered()
-        for t_nb, p_nb in reversed(self._neighbour_odoms):
-            if t_nb <= t_s - self.dt_s + 1e-9:
-                self.core.set_neighbour_pose(self.neighbour, t_nb, p_nb)
-                break
+        for name, odoms in self._neighbour_odoms.items():
+            for t_nb, p_nb in reversed(odoms):
+                if t_nb <= t_s - self.dt_s + 1e-9:
+                    self.core.set_neighbour_pose(name, t_nb, p_nb)
+                    break
         if self.controller == "pid":
             self._fly_setpoint(t_s, x)
             return
         try:
-            neighbours = {self.neighbour: self.neighbour_reference} if self.neighbour else None
-            out = self.core.step(t_s, x, self.reference, neighbours)
+            out = self.core.step(t_s, x, self.reference, self.neighbour_references)
             u_sq, status = out.u_sq, out.status
         except LingpError as exc:  # malformed inputs reached the core: hold rather than crash
             u_sq = self.core.hover_command_sq

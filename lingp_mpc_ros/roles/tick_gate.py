@@ -1,16 +1,16 @@
 """The lockstep's input gate of one drone's controller: which inputs a tick still waits for, and how long.
 
 In lockstep the bridge publishes tick k and steps when every controller answered it. A
-controller that answers tick k before that tick's LinGP, or before the neighbour's odometry
+controller that answers tick k before that tick's LinGP, or before every neighbour's odometry
 of tick k-1, has arrived flies on older data than in the next run: the runs are no longer
 reproducible. DDS may hand the inputs of one tick over in any order, so the controller
 holds the tick until its inputs are there, each wait bounded in wall time:
 
 - the first answer waits up to ``startup_wait_s`` for the first LinGP (when the controller
-  uses one) and for the neighbour's reference (both latched, but possibly still on their way);
+  uses one) and for every neighbour's reference (latched, but possibly still on their way);
 - at a LinGP tick (a multiple of the linearizer's period), up to ``lingp_wait_s`` for the
   LinGP stamped with that tick;
-- from tick 1 on, up to ``neighbour_wait_s`` for the neighbour's odometry of the previous tick.
+- from tick 1 on, up to ``neighbour_wait_s`` for every neighbour's odometry of the previous tick.
 
 A wait ends when the inputs arrived (:meth:`TickGate.note_lingp` and the other ``note_``
 methods return the released tick), when its time is up (:meth:`TickGate.expire`), or when the
@@ -22,7 +22,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from typing import Any, Callable, Optional
+from typing import Any, Callable, Optional, Sequence
 
 from lingp_mpc_ros.errors import ParameterError
 
@@ -39,9 +39,9 @@ class TickWaits:
     lingp_wait_s
         At a LinGP tick, for that tick's LinGP.
     neighbour_wait_s
-        For the neighbour's odometry of the previous tick.
+        For the neighbours' odometry of the previous tick.
     startup_wait_s
-        Before the first answer, for the first LinGP and the neighbour's reference.
+        Before the first answer, for the first LinGP and the neighbours' references.
     """
 
     lingp_wait_s: float
@@ -77,13 +77,13 @@ class TickGate:
         Period of the linearizer (s); ticks at its multiples wait for their LinGP.
     waits
         The wall-time bounds.
-    neighbour
-        Name of the neighbour whose odometry and reference are awaited (None: no neighbour).
+    neighbours
+        Names of the neighbours whose odometry and references are awaited (empty: none).
     clock
         Wall clock (s), ``time.monotonic`` by default; tests pass a fake one.
     """
 
-    def __init__(self, dt_s: float, lingp_period_s: float, waits: TickWaits, neighbour: Optional[str],
+    def __init__(self, dt_s: float, lingp_period_s: float, waits: TickWaits, neighbours: Sequence[str],
                  clock: Callable[[], float] = time.monotonic) -> None:
         for name, value in (("dt_s", dt_s), ("lingp_period_s", lingp_period_s)):
             if not (math.isfinite(value) and value > 0.0):
@@ -91,11 +91,13 @@ class TickGate:
         self.dt_s = dt_s
         self.lingp_period_s = lingp_period_s
         self.waits = waits
-        self.neighbour = neighbour
+        if isinstance(neighbours, str) or len(set(neighbours)) != len(neighbours):
+            raise ParameterError(f"TickGate: neighbours={neighbours!r}: expected a sequence of distinct drone names")
+        self.neighbours = tuple(neighbours)
         self._clock = clock
         self.latest_lingp_t_s = -math.inf
-        self.latest_neighbour_t_s = -math.inf
-        self.neighbour_reference_seen = False
+        self.latest_neighbour_t_s = {n: -math.inf for n in self.neighbours}
+        self.neighbour_references_seen: set[str] = set()
         self.answered = False
         self.held: Optional[HeldTick] = None
 
@@ -105,14 +107,14 @@ class TickGate:
         self.latest_lingp_t_s = max(self.latest_lingp_t_s, t_s)
         return self._release_if_complete(uses_lingp)
 
-    def note_neighbour_odometry(self, t_s: float, uses_lingp: bool) -> Optional[HeldTick]:
-        """The neighbour's odometry stamped ``t_s`` arrived; the held tick if now complete."""
-        self.latest_neighbour_t_s = max(self.latest_neighbour_t_s, t_s)
+    def note_neighbour_odometry(self, neighbour: str, t_s: float, uses_lingp: bool) -> Optional[HeldTick]:
+        """The odometry of ``neighbour`` stamped ``t_s`` arrived; the held tick if now complete."""
+        self.latest_neighbour_t_s[neighbour] = max(self.latest_neighbour_t_s[neighbour], t_s)
         return self._release_if_complete(uses_lingp)
 
-    def note_neighbour_reference(self, uses_lingp: bool) -> Optional[HeldTick]:
-        """The neighbour's reference arrived; the held tick if now complete."""
-        self.neighbour_reference_seen = True
+    def note_neighbour_reference(self, neighbour: str, uses_lingp: bool) -> Optional[HeldTick]:
+        """The reference of ``neighbour`` arrived; the held tick if now complete."""
+        self.neighbour_references_seen.add(neighbour)
         return self._release_if_complete(uses_lingp)
 
     # ------------------------------------------------------------------ ticks
@@ -123,16 +125,16 @@ class TickGate:
         if not self.answered:
             if uses_lingp and self.latest_lingp_t_s == -math.inf:
                 out.append(("first LinGP", w.startup_wait_s))
-            if self.neighbour and not self.neighbour_reference_seen:
-                out.append((f"reference of {self.neighbour}", w.startup_wait_s))
+            out += [(f"reference of {n}", w.startup_wait_s) for n in self.neighbours
+                    if n not in self.neighbour_references_seen]
         phase = t_s / self.lingp_period_s
         on_lingp_tick = abs(phase - round(phase)) < 1e-6
         if uses_lingp and on_lingp_tick and self.latest_lingp_t_s < t_s - STAMP_TOLERANCE_S:
             out.append(("LinGP", w.lingp_wait_s))
         previous_s = t_s - self.dt_s
-        if (self.neighbour and previous_s >= -STAMP_TOLERANCE_S
-                and self.latest_neighbour_t_s < previous_s - STAMP_TOLERANCE_S):
-            out.append((f"odometry of {self.neighbour}", w.neighbour_wait_s))
+        if previous_s >= -STAMP_TOLERANCE_S:
+            out += [(f"odometry of {n}", w.neighbour_wait_s) for n, t in self.latest_neighbour_t_s.items()
+                    if t < previous_s - STAMP_TOLERANCE_S]
         return [(what, wait_s) for what, wait_s in out if wait_s > 0.0]
 
     def hold(self, t_s: float, payload: Any, uses_lingp: bool) -> bool:

@@ -28,22 +28,22 @@ class FakeClock:
 
 def started_gate(clock: FakeClock) -> TickGate:
     """A gate past its first answer: LinGP of tick 0, the neighbour's reference and odometry of tick 0 seen."""
-    gate = TickGate(DT_S, LINGP_PERIOD_S, WAITS, "cf2", clock)
+    gate = TickGate(DT_S, LINGP_PERIOD_S, WAITS, ("cf2",), clock)
     gate.note_lingp(0.0, True)
-    gate.note_neighbour_reference(True)
-    gate.note_neighbour_odometry(0.0, True)
+    gate.note_neighbour_reference("cf2", True)
+    gate.note_neighbour_odometry("cf2", 0.0, True)
     gate.mark_answered()
     return gate
 
 
 def test_the_first_tick_waits_for_the_latched_inputs_with_the_startup_bound():
     clock = FakeClock()
-    gate = TickGate(DT_S, LINGP_PERIOD_S, WAITS, "cf2", clock)
+    gate = TickGate(DT_S, LINGP_PERIOD_S, WAITS, ("cf2",), clock)
     assert gate.hold(0.0, "x0", uses_lingp=True)
     assert gate.held.deadline_s == pytest.approx(clock.now_s + 5.0)
     assert set(gate.held.missing) == {"first LinGP", "reference of cf2", "LinGP"}
     assert gate.note_lingp(0.0, True) is None            # the reference is still missing
-    released = gate.note_neighbour_reference(True)
+    released = gate.note_neighbour_reference("cf2", True)
     assert released is not None and (released.t_s, released.payload) == (0.0, "x0")
     assert gate.held is None
 
@@ -51,9 +51,9 @@ def test_the_first_tick_waits_for_the_latched_inputs_with_the_startup_bound():
 def test_a_lingp_tick_waits_for_its_own_lingp_and_no_other_tick_does():
     clock = FakeClock()
     gate = started_gate(clock)
-    gate.note_neighbour_odometry(0.08, True)
+    gate.note_neighbour_odometry("cf2", 0.08, True)
     assert not gate.hold(0.09, "x9", True)                # tick 9: no LinGP due, neighbour's tick 8 seen
-    gate.note_neighbour_odometry(0.09, True)
+    gate.note_neighbour_odometry("cf2", 0.09, True)
     assert gate.hold(0.10, "x10", True)                   # tick 10 is a LinGP tick
     assert gate.held.missing == ("LinGP",)
     assert gate.held.deadline_s == pytest.approx(clock.now_s + 0.2)
@@ -64,7 +64,7 @@ def test_a_lingp_tick_waits_for_its_own_lingp_and_no_other_tick_does():
 
 def test_without_the_lingp_controller_nothing_waits_for_a_lingp():
     gate = started_gate(FakeClock())
-    gate.note_neighbour_odometry(0.09, False)
+    gate.note_neighbour_odometry("cf2", 0.09, False)
     assert not gate.hold(0.10, "x10", uses_lingp=False)
 
 
@@ -73,13 +73,36 @@ def test_a_tick_waits_for_the_neighbours_previous_tick_and_times_out():
     gate = started_gate(clock)
     assert gate.hold(0.05, "x5", True)                    # the neighbour's tick 4 has not come
     assert gate.held.missing == ("odometry of cf2",)
-    assert gate.note_neighbour_odometry(0.03, True) is None  # tick 3 is not tick 4
+    assert gate.note_neighbour_odometry("cf2", 0.03, True) is None  # tick 3 is not tick 4
     clock.now_s += 0.29
     assert gate.expire() is None
     clock.now_s += 0.02                                   # past the 0.3 s bound
     expired = gate.expire()
     assert expired is not None and expired.payload == "x5"
     assert gate.held is None and gate.expire() is None
+
+
+def test_a_tick_waits_for_every_neighbour_and_is_released_by_the_last_one():
+    clock = FakeClock()
+    gate = TickGate(DT_S, LINGP_PERIOD_S, WAITS, ("cf2", "cf3"), clock)
+    assert gate.hold(0.0, "x0", True)
+    assert set(gate.held.missing) == {"first LinGP", "LinGP", "reference of cf2", "reference of cf3"}
+    gate.note_lingp(0.0, True)
+    assert gate.note_neighbour_reference("cf3", True) is None
+    assert gate.note_neighbour_reference("cf2", True).payload == "x0"
+    gate.mark_answered()
+    assert gate.hold(0.01, "x1", True)                    # tick 1 waits for both neighbours' tick 0
+    assert set(gate.held.missing) == {"odometry of cf2", "odometry of cf3"}
+    assert gate.note_neighbour_odometry("cf2", 0.0, True) is None
+    assert gate.held.t_s == 0.01 and gate.missing(0.01, True) == [("odometry of cf3", 0.3)]
+    assert gate.note_neighbour_odometry("cf3", 0.0, True).payload == "x1"
+
+
+def test_no_neighbour_waits_for_nothing_but_the_lingp():
+    gate = TickGate(DT_S, LINGP_PERIOD_S, WAITS, (), FakeClock())
+    gate.note_lingp(0.0, True)
+    gate.mark_answered()
+    assert not gate.hold(0.05, "x5", True)
 
 
 def test_the_next_tick_hands_the_held_one_back_first_and_may_not_overwrite_it():
@@ -92,7 +115,7 @@ def test_the_next_tick_hands_the_held_one_back_first_and_may_not_overwrite_it():
 
 
 def test_a_zero_bound_turns_its_wait_off():
-    gate = TickGate(DT_S, LINGP_PERIOD_S, TickWaits(0.0, 0.0, 0.0), "cf2", FakeClock())
+    gate = TickGate(DT_S, LINGP_PERIOD_S, TickWaits(0.0, 0.0, 0.0), ("cf2",), FakeClock())
     assert not gate.hold(0.0, "x0", True)
     assert gate.missing(0.10, True) == []
 
