@@ -4,6 +4,8 @@
   ros__parameters:
     sim_config: sim.yaml          # simulator truth: a file in params/ or a path
     downwash_preset: ""           # "" = as in sim_config; "paper" | "realistic" overrides it
+    scenario: ""                  # "" = the drones of sim_config; a swarm scenario of planner.yaml (swap_sss, ...):
+                                  # its drones, each of its vehicle type, at the scenario's start
     # The physics, control and mocap rates are the graph's: params/timing.yaml.
     seed: 0                       # seed of every random draw of the simulator
     mode: lockstep                # lockstep: step when every gated drone answered the tick | realtime: wall clock

@@ -6,21 +6,24 @@
 /**/mpc_controller:          # one node per drone, in the drone's namespace (/cf1/mpc_controller)
   ros__parameters:
     drone: cf1                 # the drone this controller flies (one node per drone)
-    neighbour: cf2             # the drone whose planned motion predicts d_k ("" = none)
+    vehicle: ""                # its vehicle type (params/vehicles.yaml): the MPC's model belief ("" = params/mpc.yaml's model)
+    neighbours: [cf2]          # drones whose planned motion predicts their d_k, K >= 0 ([""] = none)
     controller: linmpc_lingp   # linmpc_lingp | linmpc | pid (pid: the onboard PID flies the reference)
     lingp_wait_s: 0.2          # at a LinGP tick, wall time to wait for that tick's LinGP before going on
-    neighbour_wait_s: 0.2      # wall time to wait for the neighbour's odometry of the previous tick before going on
-    startup_wait_s: 5.0        # first answer: wall time to wait for the first LinGP and the neighbour's reference
+    neighbour_wait_s: 0.2      # wall time to wait for the neighbours' odometry of the previous tick before going on
+    startup_wait_s: 5.0        # first answer: wall time to wait for the first LinGP and the neighbours' references
     cpus: ""                   # cores this process may run on, taskset style ("1", "0,1"); "" = any
 /linearizer:
   ros__parameters:
     drones: [cf1, cf2]         # every drone whose position enters a relative position
+    vehicles: [""]             # vehicle type of each drone (params/vehicles.yaml), picks each pair's GP ([""] = untyped "*")
     controlled: [cf1]          # drones that get a /cfN/lingp
     publish_without_model: true  # false: publish nothing before the first /gp/model (when one is given at start)
     cpus: ""                   # as /mpc_controller
 /gp_force_estimator:
   ros__parameters:
     drones: [cf1, cf2]         # drones whose odometry, commands and poses are collected
+    vehicles: [""]             # as /linearizer: one GP component per type pair ([""] = one shared "*" component)
     initial_model: ""          # .npz model to publish at start ("" = none until the first refit)
     refit_period_s: 0.0        # sim time between automatic refits (0 = only on /gp/refit)
     refit_data_wait_s: 10.0    # a /gp/refit up to until_s waits at most this long (wall s) for the streams to be read that far
@@ -29,7 +32,8 @@
     cpus: ""                   # as /mpc_controller
 /mission:                    # also takes planner.yaml's section (-p swap.dz_m:=0.4: the swaps' height difference)
   ros__parameters:
-    phases: [collect, "swap:linmpc", "swap:linmpc_lingp"]   # kind[:controller of the lower drone], flown in order
+    scenario: swap             # swap (the pair) | swap_sss | swap_sls | k_over_one (params/planner.yaml scenarios)
+    phases: [collect, "swap:linmpc", "swap:linmpc_lingp"]   # kind[:controller of the flown drones], flown in order
     transition_s: 3.0          # minimum-jerk move from where the drones are to each plan's start
     lead_s: 0.5                # a phase starts this much sim time after it is announced
     refit_after_collect: true  # call /gp/refit after a collect phase and wait for the model

@@ -17,6 +17,9 @@ so a run always starts at tick 0 whatever the start-up order; ``realtime``
 steps on a wall-clock timer. Bad commands are clamped or rejected by the simulator core;
 here they become throttled warnings naming the drone and the value.
 
+The swarm is ``sim_config``'s, or with ``scenario`` set to a swarm scenario of params/planner.yaml
+(``swap_sss``, ...) that scenario's drones, each of its vehicle type, at the scenario's start.
+
 Parameters: ``params/bridge.yaml`` (also their defaults); the rates are ``params/timing.yaml``'s.
 """
 
@@ -52,6 +55,18 @@ LOCKSTEP_POLL_S = 0.01
 PRESETS = ("", "paper", "realistic")
 
 
+def _scenario_drones(scenario: str) -> dict:
+    """The sim config's ``drones`` of a swarm scenario (params/planner.yaml): types and start points."""
+    from lingp_mpc_ros.experiments.plans import scenario_plan
+    from lingp_mpc_ros.planning import load_planner_params
+    from lingp_mpc_ros.planning.scenarios import SWARM_SCENARIOS
+
+    if scenario not in SWARM_SCENARIOS:
+        raise ParameterError(f"sim_bridge: parameter scenario={scenario!r}: expected one of {SWARM_SCENARIOS} "
+                             "('' = the drones of sim_config)")
+    return scenario_plan(scenario, load_planner_params()).sim_drones()
+
+
 class SimBridge(Node):
     def __init__(self, cli_args: list[str] | None = None) -> None:
         super().__init__("sim_bridge", cli_args=cli_args)
@@ -62,6 +77,7 @@ class SimBridge(Node):
         self._mode = str(p["mode"])
         self._lockstep_timeout_s = float(p["lockstep_timeout_s"])
         gated = [n for n in p["lockstep_drones"] if n]
+        scenario = str(p["scenario"])
         self._rtf = float(p["real_time_factor"])
         self._throttle_s = float(p["warn_throttle_s"])
         self._hover_start = bool(p["hover_start"])
@@ -73,6 +89,8 @@ class SimBridge(Node):
             if not value > 0.0:
                 raise ParameterError(f"sim_bridge: parameter {name}={value!r}: expected a positive number")
         overrides: dict = {"effects": {"downwash": {"preset": preset}}} if preset else {}
+        if scenario:
+            overrides["drones"] = _scenario_drones(scenario)
         self.sim = SwarmSim(load_sim_config(self._sim_config, overrides))
         self.names = self.sim.names
         unknown = set(gated) - set(self.names)

@@ -38,6 +38,12 @@ class FlightPlan:
     metric_window_s: tuple[float, float]
     vehicles: dict = dataclasses.field(default_factory=dict)
 
+    def sim_drones(self) -> dict:
+        """The ``drones`` override of params/sim.yaml that flies this plan's swarm: each drone of
+        ``vehicles`` with its type, at the plan's first point (m, world)."""
+        return {d: {"model": vehicle, "start_position_m": [float(v) for v in self.tracks[d].at(0.0)[0, 0:3]]}
+                for d, vehicle in self.vehicles.items()}
+
 
 def _track(traj: PiecewiseTrajectory, dt_s: float) -> ReferenceTrack:
     return ReferenceTrack.from_samples(traj.t_start_s, dt_s, traj.sample(dt_s).as_array())

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 from lingp_mpc_msgs.msg import EpisodeRequest, EpisodeResult, ForceSample
-from lingp_mpc_msgs.msg import GPModel as GPModelMsg
+from lingp_mpc_msgs.msg import GPForceModel as GPForceModelMsg
 from lingp_mpc_msgs.srv import RunEpisode
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -42,7 +42,7 @@ from lingp_mpc_ros.bo import BoSupervisor, EpisodeOutcome
 from lingp_mpc_ros.bo.bo_params import bo_params_from_mapping
 from lingp_mpc_ros.errors import ParameterError
 from lingp_mpc_ros.roles.fly_params import load_fly_params
-from lingp_mpc_ros.interfaces import fill_ros_message, gp_model_msg
+from lingp_mpc_ros.interfaces import fill_ros_message, force_model_msg
 from lingp_mpc_ros.nodes.common import LATCHED_QOS, declare_parameters, run_node, wait_until
 
 #: Every sample and every result must arrive, also for a subscriber that joins late.
@@ -83,7 +83,7 @@ class BoSupervisorNode(Node):
         self._stop = threading.Event()
         self._request_pub = self.create_publisher(EpisodeRequest, "/bo/request", RELIABLE_HISTORY_QOS)
         self._result_pub = self.create_publisher(EpisodeResult, "/bo/result", RELIABLE_HISTORY_QOS)
-        self._model_pub = self.create_publisher(GPModelMsg, model_topic, LATCHED_QOS) if model_topic else None
+        self._model_pub = self.create_publisher(GPForceModelMsg, model_topic, LATCHED_QOS) if model_topic else None
         self.create_subscription(ForceSample, samples_topic, self._on_sample, RELIABLE_HISTORY_QOS)
         # The episodes run on a worker thread that waits for the client's answers; the answers and
         # the samples arrive through this node's callbacks on the main thread (nodes.common).
@@ -164,7 +164,7 @@ class BoSupervisorNode(Node):
         model = self.supervisor.force_model
         if model is not None and self._model_pub is not None:
             model = dataclasses.replace(model, model_version=int(model.model_version) + 1)  # 0 means "no model"
-            self._model_pub.publish(fill_ros_message(GPModelMsg(), gp_model_msg(model, 0.0, n_samples=record.n_force_samples)))
+            self._model_pub.publish(fill_ros_message(GPForceModelMsg(), force_model_msg(model, 0.0, n_samples=record.n_force_samples)))
         self.get_logger().info(f"episode {index}: x* = {np.round(prop.x_star_m, 3).tolist()} ({prop.source}), "
                                f"J = {answer.tracking_cost:.3g}, {f_z.size} samples, force set {record.n_force_samples}")
         return ""

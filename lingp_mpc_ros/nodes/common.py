@@ -464,3 +464,20 @@ def run_nodes(make_nodes: Sequence[Callable[[], Node]], args: Sequence[str] | No
     if code == 0 and any(hasattr(n, "exit_code") for n in nodes):
         code = finished() if finished() is not None else INTERRUPTED_EXIT_CODE
     return code
+
+
+def vehicle_types_parameter(node_name: str, drones: Sequence[str], vehicles: Sequence[str]) -> dict[str, str]:
+    """Drone -> vehicle type from a node's ``vehicles`` parameter: one type name of
+    params/vehicles.yaml per entry of ``drones``, in the same order; ``[""]`` = untyped (``"*"``)."""
+    from lingp_mpc_ros.vehicles import load_vehicles
+
+    types = [str(v) for v in vehicles if v]
+    if not types:
+        return {}
+    if len(types) != len(drones):
+        raise ParameterError(f"{node_name}: parameter vehicles={types!r}: expected one type per drone of "
+                             f"drones={list(drones)!r} ([''] = untyped)")
+    registry = load_vehicles()
+    for t in types:
+        registry.vehicle(t)  # UnknownVehicleError naming the type and the registry file
+    return dict(zip(drones, types))

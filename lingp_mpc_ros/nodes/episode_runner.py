@@ -44,7 +44,7 @@ import numpy as np
 from geometry_msgs.msg import PoseStamped
 from lingp_mpc_msgs.msg import ControllerStatus as ControllerStatusMsg
 from lingp_mpc_msgs.msg import EpisodeResult, ForceSample, LinearizedGP, MotorCommand, TrajectoryReference
-from lingp_mpc_msgs.msg import GPModel as GPModelMsg
+from lingp_mpc_msgs.msg import GPForceModel as GPForceModelMsg
 from lingp_mpc_msgs.srv import RunEpisode
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
@@ -151,7 +151,7 @@ class EpisodeRunnerNode(Node):
                                      LOCKSTEP_QOS)
             self.create_subscription(PoseStamped, f"/{d}/pose", lambda m, d=d: self._on_pose(d, m), LOCKSTEP_QOS, raw=True)
         self.create_subscription(ControllerStatusMsg, f"/{self.lower}/status", self._on_status, LOCKSTEP_QOS)
-        self.create_subscription(GPModelMsg, model_topic, self._on_model, LATCHED_QOS)
+        self.create_subscription(GPForceModelMsg, model_topic, self._on_model, LATCHED_QOS)
         self.create_subscription(LinearizedGP, f"/{self.lower}/lingp", self._on_lingp, LOCKSTEP_QOS)
         self._ref_pubs = {d: self.create_publisher(TrajectoryReference, f"/{d}/reference", LATCHED_QOS)
                           for d in self.drones}
@@ -211,7 +211,7 @@ class EpisodeRunnerNode(Node):
             if rec is not None and rec.wants(t_s) and msg.failsafe == FAILSAFE_HOLD:
                 rec.hold_steps += 1
 
-    def _on_model(self, msg: GPModelMsg) -> None:
+    def _on_model(self, msg: GPForceModelMsg) -> None:
         self._model_version = max(self._model_version, int(msg.version))
 
     def _on_lingp(self, msg: LinearizedGP) -> None:

@@ -2,7 +2,9 @@
 
 Thin: ``/cfN/odom``, ``/cfN/cmd_motors`` and ``/cfN/pose`` of every drone ->
 :class:`~lingp_mpc_ros.roles.force_estimator.ForceEstimatorCore` (the in-process core: f_a = m dv/dt
-- m g - R f_u against d = p_neighbour - p_self) -> ``/gp/model`` (latched, versioned).
+- m g - R f_u against d = p_neighbour - p_self of every other drone, so rows have K = n - 1
+neighbours) -> the force model f = sum over neighbours of g_(type self, type neighbour)(d),
+one GP per type pair of ``vehicles`` -> ``/gp/model`` (GPForceModel, latched, versioned).
 
 Refits run outside the data callbacks, which never wait for a fit: on the ``/gp/refit``
 service (RefitModel; served by a helper node on its own executor thread, it answers when the
@@ -10,8 +12,8 @@ fit is done) and, if ``refit_period_s`` > 0, every that much sim time. A request
 ``until_s`` > 0 fits the samples up to that sim time once every stream has been read up to
 ``until_s`` + ``REFIT_MARGIN_S`` (at most ``refit_data_wait_s`` of wall time): the node reads
 its stream in batches, niced, and may be seconds behind the sim, so a refit of "what arrived"
-would see a different data set in every run. ``initial_model`` (.npz) is published at start as
-version 1 when given.
+would see a different data set in every run. ``initial_model`` (.npz, a pair or a swarm model)
+is published at start as version 1 when given.
 
 Parameters: params/nodes.yaml ``/gp_force_estimator`` (+ mpc.yaml model belief, fly.yaml
 estimator lag, gp.yaml fit settings).
@@ -19,7 +21,6 @@ estimator lag, gp.yaml fit settings).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import threading
 from pathlib import Path
@@ -27,7 +28,7 @@ from typing import Optional
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
-from lingp_mpc_msgs.msg import GPModel as GPModelMsg
+from lingp_mpc_msgs.msg import GPForceModel as GPForceModelMsg
 from lingp_mpc_msgs.msg import MotorCommand
 from lingp_mpc_msgs.srv import RefitModel
 from nav_msgs.msg import Odometry
@@ -39,12 +40,13 @@ from lingp_mpc_ros.roles.fly_params import load_fly_params
 from lingp_mpc_ros.roles.force_estimator import ForceEstimatorCore
 from lingp_mpc_ros.flightdata.config import load_flightdata_params
 from lingp_mpc_ros.gp.config import load_gp_config
-from lingp_mpc_ros.gp.model import GPModel
+from lingp_mpc_ros.gp.swarm_model import SwarmForceModel
 from lingp_mpc_ros.gp.training import fit_force_model
-from lingp_mpc_ros.interfaces import fill_ros_message, gp_model_msg, motor_command_from_msg, odometry_from_raw
+from lingp_mpc_ros.interfaces import fill_ros_message, force_model_msg, motor_command_from_msg, odometry_from_raw
 from lingp_mpc_ros.interfaces.cdr_state import decode_pose_stamped
 from lingp_mpc_ros.nodes.common import (
-    LATCHED_QOS, LOCKSTEP_QOS, ServiceThread, background_settings, declare_parameters, run_node, wait_until,
+    LATCHED_QOS, LOCKSTEP_QOS, ServiceThread, background_settings, declare_parameters, run_node, vehicle_types_parameter,
+    wait_until,
 )
 
 #: Sim time (s) every stream must be read past ``until_s`` before a refit up to it: the samples
@@ -58,6 +60,7 @@ class GpForceEstimatorNode(Node):
         super().__init__("gp_force_estimator")
         p = declare_parameters(self, "nodes.yaml", "gp_force_estimator")
         self.drones = [d for d in p["drones"] if d]
+        vehicle_types = vehicle_types_parameter("gp_force_estimator", self.drones, p["vehicles"])
         initial_model = str(p["initial_model"])
         self.refit_period_s = float(p["refit_period_s"])
         self.refit_data_wait_s = float(p["refit_data_wait_s"])
@@ -69,13 +72,13 @@ class GpForceEstimatorNode(Node):
                                  "expected a finite number > 0 s")
         model = load_mpc_params().model
         self.core = ForceEstimatorCore(model.mass_kg, model.kf_n_per_radps2, load_fly_params().estimator.motor_tau_s,
-                                       load_flightdata_params(), load_gp_config())
+                                       load_flightdata_params(), load_gp_config(), vehicle_types)
         self._lock = threading.Lock()          # guards the core's data set
         self._fit_lock = threading.Lock()      # one fit at a time
         self._next_refit_s = self.refit_period_s if self.refit_period_s > 0 else None
         self._t_s = 0.0
         self._read_s: dict[tuple[str, str], float] = {}  # (stream, drone) -> latest stamp read (sim s)
-        self._model_pub = self.create_publisher(GPModelMsg, "/gp/model", LATCHED_QOS)
+        self._model_pub = self.create_publisher(GPForceModelMsg, "/gp/model", LATCHED_QOS)
         for d in self.drones:
             # The 100 Hz state stream arrives serialized and is read by interfaces.cdr_state.
             self.create_subscription(Odometry, f"/{d}/odom", lambda m, d=d: self._on_odom(d, m), LOCKSTEP_QOS, raw=True)
@@ -157,10 +160,11 @@ class GpForceEstimatorNode(Node):
             except LingpError as exc:
                 self.get_logger().error(f"refit failed: {exc}")
                 return False, 0, 0, str(exc)
-            model = dataclasses.replace(result.model, model_version=version)
+            model = result.swarm.with_model_version(version)
             n = int(samples.d_m.shape[0])
-            self._model_pub.publish(fill_ros_message(GPModelMsg(), gp_model_msg(model, self._t_s, n_samples=n)))
-            self.get_logger().info(f"published GP model version {version} from {n} samples ({result.message})")
+            self._model_pub.publish(fill_ros_message(GPForceModelMsg(), force_model_msg(model, self._t_s, n_samples=n)))
+            self.get_logger().info(f"published GP model version {version} from {n} samples, components "
+                                   f"{model.keys} ({result.message})")
             notes = [note] + ([] if result.success else [f"optimizer: {result.message}"])
             return True, version, n, "; ".join(filter(None, notes))
 
@@ -177,12 +181,12 @@ class GpForceEstimatorNode(Node):
 
     def _publish_initial(self, path: Path) -> None:
         try:
-            model = GPModel.load(path)
+            model = SwarmForceModel.load(path)
         except (OSError, LingpError) as exc:
             raise ParameterError(f"gp_force_estimator: parameter initial_model={str(path)!r}: cannot load ({exc})") from None
         self.core.version = max(1, int(model.model_version))
-        model = dataclasses.replace(model, model_version=self.core.version)
-        self._model_pub.publish(fill_ros_message(GPModelMsg(), gp_model_msg(model, 0.0)))
+        model = model.with_model_version(self.core.version)
+        self._model_pub.publish(fill_ros_message(GPForceModelMsg(), force_model_msg(model, 0.0)))
         self.get_logger().info(f"published initial GP model {path} as version {self.core.version}")
 
 

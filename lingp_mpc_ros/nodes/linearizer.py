@@ -1,8 +1,11 @@
 """The ``linearizer`` node: the GP model linearized around the current relative positions, 10 Hz.
 
-Thin: ``/gp/model`` (latched) and every drone's ``/cfN/odom`` ->
+Thin: ``/gp/model`` (GPForceModel, latched) and every drone's ``/cfN/odom`` ->
 :class:`~lingp_mpc_ros.roles.linearizer.LinearizerCore` (the in-process runner's core) ->
-``/cfN/lingp`` for each controlled drone.
+``/cfN/lingp`` for each controlled drone: one term per other drone in range, with the GP of
+its (receiver type, source type) pair. The types are the ``vehicles`` parameter (one per
+entry of ``drones``, as params/vehicles.yaml names them; the graph description fills it from
+the scenario); untyped drones are ``"*"``.
 
 The schedule is ``rate_hz`` of sim time (params/fly.yaml ``linearizer``): a LinGP for tick
 t is published as soon as the odometry of every drone stamped t has arrived, i.e. it is
@@ -22,7 +25,7 @@ import math
 
 import numpy as np
 
-from lingp_mpc_msgs.msg import GPModel as GPModelMsg
+from lingp_mpc_msgs.msg import GPForceModel as GPForceModelMsg
 from lingp_mpc_msgs.msg import LinearizedGP
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
@@ -30,9 +33,9 @@ from rclpy.node import Node
 from lingp_mpc_ros.errors import LingpError, ParameterError
 from lingp_mpc_ros.roles.fly_params import load_fly_params
 from lingp_mpc_ros.roles.linearizer import LinearizerCore
-from lingp_mpc_ros.interfaces import fill_ros_message, gp_model_from_msg, lingp_msg
+from lingp_mpc_ros.interfaces import fill_ros_message, force_model_from_msg, lingp_msg
 from lingp_mpc_ros.interfaces.cdr_state import decode_odometry
-from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, declare_parameters, run_node
+from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, declare_parameters, run_node, vehicle_types_parameter
 
 
 class LinearizerNode(Node):
@@ -46,24 +49,25 @@ class LinearizerNode(Node):
         if missing:
             raise ParameterError(f"linearizer: parameter controlled has {sorted(missing)}, which are not in drones={self.drones}")
         fly = load_fly_params()
-        self.core = LinearizerCore(fly.linearizer)
+        self.core = LinearizerCore(fly.linearizer, vehicle_types_parameter("linearizer", self.drones, p["vehicles"]))
         self.period_s = 1.0 / fly.linearizer.rate_hz
         self._pending: dict[float, set[str]] = {}
         self._last_tick = -math.inf
-        self.create_subscription(GPModelMsg, "/gp/model", self._on_model, LATCHED_QOS)
+        self.create_subscription(GPForceModelMsg, "/gp/model", self._on_model, LATCHED_QOS)
         for d in self.drones:
             self.create_subscription(Odometry, f"/{d}/odom", lambda m, d=d: self._on_odom(d, m), LOCKSTEP_QOS, raw=True)
         # Latched: the LinGP of tick 0 goes out before the recorder may have matched.
         self._pubs = {d: self.create_publisher(LinearizedGP, f"/{d}/lingp", LOCKSTEP_QOS) for d in self.controlled}
         self.get_logger().info(f"linearizing for {self.controlled} at {fly.linearizer.rate_hz:g} Hz of sim time")
 
-    def _on_model(self, msg: GPModelMsg) -> None:
+    def _on_model(self, msg: GPForceModelMsg) -> None:
         try:
-            self.core.set_model(gp_model_from_msg(msg))
+            self.core.set_model(force_model_from_msg(msg))
         except LingpError as exc:
             self.get_logger().error(f"rejected GP model version {msg.version}: {exc}")
             return
-        self.get_logger().info(f"GP model version {msg.version} ({msg.n_samples} samples)")
+        self.get_logger().info(f"GP model version {msg.version} ({msg.n_samples} samples, "
+                               f"{len(msg.components)} type-pair components)")
         if self._last_tick > -math.inf:
             # Redo the latest tick with the new model: a controller waiting at that tick (e.g. the
             # first one, which may come before the latched model) then gets a valid LinGP.

@@ -1,20 +1,27 @@
-"""The ``mission`` node: flies a list of phases (collection sweeps, swaps) through the graph.
+"""The ``mission`` node: flies a list of phases (collection flights, swaps) through the graph.
 
-For each phase it builds the plan (params/planner.yaml, fly.yaml ``collect``), places it
-in sim time behind a transition from the drones' current positions
-(:mod:`lingp_mpc_ros.experiments.mission`), sets the lower drone's ``controller`` on its
-``mpc_controller`` node, publishes every drone's ``/cfN/reference`` (latched) and
-announces the phase on ``/mission/phase`` (std_msgs/String, JSON: name, controller,
-t_start_s, t_end_s, metric_window_s) so the bag can be cut into phases. After a
-``collect`` phase it calls ``/gp/refit`` for the samples up to the phase's end and waits for
-the model. Sim time is read from the lower drone's odometry stamps. When the last phase has
+``scenario`` names the flight (params/planner.yaml): ``swap``, the paper's pair (collection:
+the sweeps of fly.yaml ``collect`` of the upper drone over the lower one; the phase's
+controller flies the lower drone, the upper one keeps its own), or a swarm scenario
+(``swap_sss``, ``swap_sls``, ``k_over_one``: drones cf1 (lowest) .. cfN; collection: the
+scenario itself flown with nominal LinMPC, as ``lingp collect --scenario``'s ``collect.mcap``;
+the type-pair sweeps that command adds for mixed types need other vehicles than the graph's
+and are not flown here; the phase's controller flies every drone).
+
+For each phase it builds the plan, places it in sim time behind a transition from the
+drones' current positions (:mod:`lingp_mpc_ros.experiments.mission`), sets the ``controller``
+on the flown drones' ``mpc_controller`` nodes, publishes every drone's ``/cfN/reference``
+(latched) and announces the phase on ``/mission/phase`` (std_msgs/String, JSON: name,
+controller, drones, t_start_s, t_end_s, metric_window_s) so the bag can be cut into phases.
+After a ``collect`` phase it calls ``/gp/refit`` for the samples up to the phase's end and
+waits for the model. Sim time is read from the lowest drone's odometry stamps. When the last phase has
 ended it publishes ``/mission/done`` and exits with code 0. Before the first phase it waits until the
 ``recorder_node`` subscribes to every published topic, the drones' odometry and answer
 topics among them, so the bag holds the whole flight (nothing moves before: the controllers
 wait for their references, the bridge for them).
 
 Parameters: params/nodes.yaml ``/mission`` and params/planner.yaml ``/planner`` (``swap.dz_m``: the
-swaps' height difference).
+pair swap's height difference; ``scenarios.<name>.dz_m``: a swarm scenario's).
 """
 
 from __future__ import annotations
@@ -36,13 +43,14 @@ from std_msgs.msg import String
 from lingp_mpc_ros.errors import LingpError, ParameterError
 from lingp_mpc_ros.roles.fly_params import load_fly_params
 from lingp_mpc_ros.experiments.mission import Phase, schedule
-from lingp_mpc_ros.experiments.plans import collect_plan, swap_plan
+from lingp_mpc_ros.experiments.plans import collect_plan, scenario_plan, swap_plan
 from lingp_mpc_ros.interfaces import fill_ros_message, trajectory_reference_msg
 from lingp_mpc_ros.interfaces.cdr_state import decode_odometry
 from lingp_mpc_ros.nodes.common import (
     INFRASTRUCTURE_TOPICS, LATCHED_QOS, background_settings, declare_parameters, run_node,
 )
 from lingp_mpc_ros.planning import planner_params_from_mapping
+from lingp_mpc_ros.planning.scenarios import SCENARIOS, scenario_dz_m
 
 
 class MissionNode(Node):
@@ -50,6 +58,9 @@ class MissionNode(Node):
         super().__init__("mission")
         params = declare_parameters(self, "nodes.yaml", "mission")
         self.phases = [Phase.parse(p) for p in params["phases"] if p]
+        self.scenario = str(params["scenario"])
+        if self.scenario not in SCENARIOS:
+            raise ParameterError(f"mission: parameter scenario={self.scenario!r}: expected one of {SCENARIOS}")
         self.transition_s = float(params["transition_s"])
         self.lead_s = float(params["lead_s"])
         self.refit_after_collect = bool(params["refit_after_collect"])
@@ -65,8 +76,14 @@ class MissionNode(Node):
         # planner.yaml's section is the mission's too: -p swap.dz_m:=0.4 flies the swaps 0.4 m apart.
         planner = declare_parameters(self, "planner.yaml", "planner")
         self.planner = planner_params_from_mapping(planner.nested(), planner.where)
-        self.dz_m = self.planner.swap.dz_m
-        self.drones = (self.fly.lower_drone, self.fly.upper_drone)
+        self.dz_m = scenario_dz_m(self.scenario, self.planner)
+        if self.scenario == "swap":
+            self.drones = (self.fly.lower_drone, self.fly.upper_drone)
+            flown = self.drones[:1]  # the upper drone keeps its controller (the PID)
+        else:
+            self.drones = tuple(scenario_plan(self.scenario, self.planner).tracks)
+            flown = self.drones
+        self.sim_drone = self.drones[0]  # the lowest: its odometry stamps are the mission's sim time
         self.positions: dict[str, np.ndarray] = {}
         self.t_s = -1.0
         self.exit_code: Optional[int] = None  # set when the last phase ended; run_nodes then returns it
@@ -78,7 +95,7 @@ class MissionNode(Node):
         self._ref_pubs = {d: self.create_publisher(TrajectoryReference, f"/{d}/reference", LATCHED_QOS) for d in self.drones}
         self._phase_pub = self.create_publisher(String, "/mission/phase", QoSProfile(depth=10))
         self._done_pub = self.create_publisher(String, "/mission/done", LATCHED_QOS)
-        self._controller_params = AsyncParameterClient(self, f"/{self.fly.lower_drone}/mpc_controller")
+        self._controller_params = [AsyncParameterClient(self, f"/{d}/mpc_controller") for d in flown]
         self._refit = self.create_client(RefitModel, "/gp/refit")
         for d in self.drones:
             # Only the latest state matters here (depth 1), read from the serialized message.
@@ -86,7 +103,7 @@ class MissionNode(Node):
         # A first phase that flies with the GP starts only once a valid LinGP exists, so that it
         # never depends on whether the latched model reached the linearizer before tick 0.
         self._lingp_ready = self.phases[0].controller != "linmpc_lingp"
-        self.create_subscription(LinearizedGP, f"/{self.fly.lower_drone}/lingp", self._on_lingp, LATCHED_QOS)
+        self.create_subscription(LinearizedGP, f"/{self.sim_drone}/lingp", self._on_lingp, LATCHED_QOS)
         self._created_s = time.monotonic()
         self._recording = not self.recorder_node
         self.create_timer(0.02, self._advance)
@@ -98,13 +115,15 @@ class MissionNode(Node):
             return
         t_s = odom.t_s
         self.positions[drone] = np.array(odom.position_m)
-        if drone == self.fly.lower_drone:
+        if drone == self.sim_drone:
             self.t_s = max(self.t_s, t_s)
 
     def _on_lingp(self, msg: LinearizedGP) -> None:
         self._lingp_ready = self._lingp_ready or bool(msg.valid)
 
     def _plan(self, phase: Phase):
+        if self.scenario != "swap":
+            return scenario_plan(self.scenario, self.planner)  # collect and swap: the scenario itself
         lower, upper = self.drones
         if phase.kind == "collect":
             return collect_plan(self.fly.collect, self.planner.swap.center_m, self.planner.control_period_s, lower, upper)
@@ -121,10 +140,12 @@ class MissionNode(Node):
         phase = self.phases[self._index]
         sched = schedule(phase, self._plan(phase), self.positions, self.t_s + self.lead_s, self.transition_s,
                          self.planner.control_period_s)
-        self._controller_params.set_parameters([Parameter("controller", value=phase.controller)])
+        for client in self._controller_params:
+            client.set_parameters([Parameter("controller", value=phase.controller)])
         for d, track in sched.tracks.items():
             self._ref_pubs[d].publish(fill_ros_message(TrajectoryReference(), trajectory_reference_msg(track)))
         info = {"name": f"{self._index}:{phase.kind}", "kind": phase.kind, "controller": phase.controller,
+                "scenario": self.scenario, "drones": list(self.drones),
                 "dz_m": self.dz_m, "t_start_s": sched.t_start_s, "t_end_s": sched.t_end_s,
                 "metric_window_s": list(sched.metric_window_s)}
         self._phase_pub.publish(String(data=json.dumps(info)))

@@ -15,7 +15,7 @@ a neighbour pose is missing (a gap over ``max_gap_s``) are dropped.
 from __future__ import annotations
 
 import dataclasses
-from typing import Optional
+from typing import Mapping, Optional
 
 import numpy as np
 
@@ -64,15 +64,20 @@ class ForceEstimatorCore:
         Believed rotor-speed lag (s), params/fly.yaml ``estimator.motor_tau_s``.
     flight_params, gp_config
         Sample building (derivative window, gaps) and the GP fit (params/gp.yaml).
+    vehicle_types
+        Drone id -> vehicle type (params/vehicles.yaml), so the fit has one component per type
+        pair; drones not in it are of type ``"*"`` (None: untyped, one shared component).
     """
 
     def __init__(self, mass_kg: float, kf_n_per_radps2: float, motor_tau_s: float,
-                 flight_params: Optional[FlightDataParams] = None, gp_config: Optional[GPConfig] = None) -> None:
+                 flight_params: Optional[FlightDataParams] = None, gp_config: Optional[GPConfig] = None,
+                 vehicle_types: Optional[Mapping[str, str]] = None) -> None:
         self.mass_kg = float(mass_kg)
         self.kf = float(kf_n_per_radps2)
         self.motor_tau_s = float(motor_tau_s)
         self.flight_params = flight_params or FlightDataParams()
         self.gp_config = gp_config or GPConfig()
+        self.vehicle_types = dict(vehicle_types or {})
         self.version = 0
         self._odom: dict[str, _Track] = {}
         self._cmd: dict[str, _Track] = {}
@@ -105,7 +110,7 @@ class ForceEstimatorCore:
 
     def samples(self) -> InteractionSamples:
         """Interaction samples of every drone with commands against all other posed drones."""
-        d_all, f_all, t_all, n_all = [], [], [], []
+        d_all, f_all, t_all, n_all, nb_all = [], [], [], [], []
         gap = self.flight_params.max_gap_s
         for drone in sorted(self._odom):
             flight = self.flight(drone)
@@ -129,11 +134,17 @@ class ForceEstimatorCore:
             f_all.append(fs.f_a_n[ok])
             t_all.append(fs.t_s[ok])
             n_all.append(np.full(int(ok.sum()), drone, dtype=object))
+            nb_all.append(np.tile(np.asarray(others, dtype=object), (int(ok.sum()), 1)))
         if not d_all:
             raise DataError("force estimator: no samples yet (need odometry and commands of a drone and poses of "
                             "a neighbour over the same time)")
-        return InteractionSamples(np.concatenate(d_all), np.concatenate(f_all), np.concatenate(t_all),
-                                  np.concatenate(n_all))
+        if len({d.shape[1] for d in d_all}) > 1:
+            raise DataError(f"force estimator: drones have different neighbour counts {[d.shape[1] for d in d_all]}; "
+                            "expected the poses of every drone")
+        selves, neighbours = np.concatenate(n_all), np.concatenate(nb_all)
+        types = np.vectorize(lambda d: self.vehicle_types.get(d, "*"), otypes=[object])
+        return InteractionSamples(np.concatenate(d_all), np.concatenate(f_all), np.concatenate(t_all), selves,
+                                  neighbours, types(selves), types(neighbours))
 
     def refit(self) -> FitResult:
         """Fit the GP on every sample so far; the model gets the next version number (from 1)."""

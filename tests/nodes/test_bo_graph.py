@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import yaml
 from lingp_mpc_msgs.msg import ControllerStatus, EpisodeRequest, EpisodeResult, ForceSample, LinearizedGP, VehicleStatus
-from lingp_mpc_msgs.msg import GPModel as GPModelMsg
+from lingp_mpc_msgs.msg import GPForceModel as GPModelMsg
 from lingp_mpc_msgs.srv import RunEpisode
 from rclpy.qos import QoSProfile
 
@@ -79,10 +79,10 @@ def bo_run(tmp_path_factory):
                 "lockstep_timeout_s": PATIENT_WAITS["lockstep_timeout_s"]})),
             "linearizer": graph.start("linearizer", *ros_args([nodes_yaml])),
             "mpc_lower": graph.start("mpc_controller", *ros_args([nodes_yaml], {
-                "drone": LOWER, "neighbour": UPPER, "controller": "linmpc",
+                "drone": LOWER, "neighbours": [UPPER], "controller": "linmpc",
                 "neighbour_wait_s": PATIENT_WAITS["neighbour_wait_s"]}, namespace=f"/{LOWER}")),
             "mpc_upper": graph.start("mpc_controller", *ros_args([nodes_yaml], {
-                "drone": UPPER, "neighbour": "", "controller": "pid"}, namespace=f"/{UPPER}")),
+                "drone": UPPER, "neighbours": [""], "controller": "pid"}, namespace=f"/{UPPER}")),
             "episode_runner": graph.start("episode_runner", *ros_args([nodes_yaml], {
                 "planner_config": str(short_planner_config(tmp_path)), "transition_s": TRANSITION_S})),
         }

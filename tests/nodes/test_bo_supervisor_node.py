@@ -8,7 +8,7 @@ import json
 
 import numpy as np
 from lingp_mpc_msgs.msg import EpisodeRequest, EpisodeResult, ForceSample
-from lingp_mpc_msgs.msg import GPModel as GPModelMsg
+from lingp_mpc_msgs.msg import GPForceModel as GPModelMsg
 from lingp_mpc_msgs.srv import RunEpisode
 
 from lingp_mpc_ros.bo import BoSupervisor, EpisodeOutcome, load_bo_params
