@@ -1,4 +1,4 @@
-"""Benchmark: the node graph in lockstep, 2 drones at 100 Hz control (issue #6).
+"""Benchmark: the node graph in lockstep, 2, 3 and 5 drones at 100 Hz control (issues #6, #13).
 
 Flies the swap through separate processes (bridge, estimator with a fitted model,
 linearizer, two controllers, mission, recorder) and reads the recorder's bag:
@@ -11,6 +11,11 @@ and, as the baseline in the same run, the real-time factor of the in-process run
 same plan (the ratio shows what the processes and DDS cost). Flown twice: with the nodes
 grouped as params/layout.yaml says (the default of `lingp demo` and the tests), and with one
 process per node. Targets: >= 2x real time and a median latency <= 2 ms.
+
+Then the swarm graph (every drone its own LinMPC-LinGP controller with every other drone as a
+neighbour, params/layout.yaml grouping) for 3 drones (``swap_sss``) and 5 drones
+(``k_over_one`` with k = 4: a copy of params/ with that one value changed, LINGP_PARAMS_DIR),
+each with its real-time factor and wall time per tick.
 
     .venv/bin/python bench/bench_graph.py [--model model.npz]
 """
@@ -25,9 +30,21 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
+import os
+import shutil
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+import numpy as np
+import yaml
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+# Before the package reads any parameter file: the 5-drone row is k_over_one with k = 4.
+_PARAMS = Path(tempfile.mkdtemp(prefix="bench_graph_params_"))
+shutil.copytree(ROOT / "params", _PARAMS, dirs_exist_ok=True)
+_planner = yaml.safe_load((_PARAMS / "planner.yaml").read_text())
+_planner["/planner"]["ros__parameters"]["scenarios"]["k_over_one"]["k"] = 4
+(_PARAMS / "planner.yaml").write_text(yaml.safe_dump(_planner))
+os.environ["LINGP_PARAMS_DIR"] = str(_PARAMS)
 
 from lingp_mpc_ros.bag import read_messages  # noqa: E402
 from lingp_mpc_ros.bag.reader import decode_messages  # noqa: E402
@@ -83,6 +100,28 @@ def fly_graph(tmp: Path, model: Path, layout: dict[str, tuple[str, ...]], name: 
     }
 
 
+def fly_swarm(tmp: Path, model: Path, scenario: str) -> dict[str, float | np.ndarray]:
+    """One lockstep swap of ``scenario`` through the graph (params/layout.yaml); its figures."""
+    name = f"swarm_{scenario}"
+    (tmp / name).mkdir()
+    graph = RosGraph(log_dir=tmp / name)
+    bag = tmp / f"{name}.mcap"
+    plan = mission_plan(scenario)
+    try:
+        procs = start_graph(graph, tmp, model, bag, scenario=scenario)
+        assert procs["mission"].popen.wait(timeout=900) == 0, procs["mission"].output()
+        stop_recording(procs)
+    finally:
+        graph.close()
+    clock = stamped_publish_times(bag, "/clock")
+    cmd = stamped_publish_times(bag, f"/{next(iter(plan.tracks))}/cmd_motors")
+    t_first = sorted(cmd)[1]  # as in fly_graph: the flight proper
+    t_last = min(max(cmd), int(plan.duration_s * 1e9))
+    ticks = sorted(k for k in clock if t_first <= k < t_last)
+    return {"drones": len(plan.tracks), "sim_s": (t_last - t_first) * 1e-9, "wall_s": (clock[t_last] - clock[t_first]) * 1e-9,
+            "tick_ms": np.diff([clock[k] for k in ticks]) * 1e-6}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", help="GP model (.npz); default: fly a collection and fit one")
@@ -101,6 +140,7 @@ def main() -> None:
         run_flight(plan, "linmpc_lingp", "realistic", seed=0, gp_model=GPModel.load(model))
         inproc_rtf = plan.duration_s / (time.perf_counter() - start)
         figures = {name: fly_graph(tmp, model, layout, f"graph{i}") for i, (name, layout) in enumerate(layouts.items())}
+        swarms = {scenario: fly_swarm(tmp, model, scenario) for scenario in ("swap_sss", "k_over_one")}
     print(f"in-process runner (baseline): {inproc_rtf:.2f}x real time")
     for name, f in figures.items():
         rtf = f["sim_s"] / f["wall_s"]
@@ -114,6 +154,11 @@ def main() -> None:
               f"over {latency.size} ticks   [target median <= 2 ms]")
         print(f"  upper drone (PID setpoint) odom -> cmd_position: median {np.median(f['upper_ms']):.3f} ms; "
               f"bridge turnaround (last answer -> next /clock): median {np.median(f['turnaround_ms']):.3f} ms")
+    for scenario, f in swarms.items():
+        rtf = f["sim_s"] / f["wall_s"]
+        print(f"graph, lockstep, {f['drones']} drones at 100 Hz ({scenario}, every drone LinMPC-LinGP), "
+              f"params/layout.yaml: {rtf:.2f}x real time ({f['sim_s']:.2f} s sim in {f['wall_s']:.2f} s); "
+              f"wall time per tick: mean {f['tick_ms'].mean():.2f} ms, median {np.median(f['tick_ms']):.2f} ms")
 
 
 if __name__ == "__main__":

@@ -1,41 +1,45 @@
 """The lingp_mpc_ros node graph for a real ROS 2 install: ``ros2 launch lingp_mpc_ros graph.launch.py``.
 
-The graph of ``lingp demo`` (:func:`lingp_mpc_ros.graph.swap_graph`, the one description the
+The graph of ``lingp demo`` (:func:`lingp_mpc_ros.graph.swarm_graph`, the one description the
 demo and the node tests start too): recorder, sim_bridge (lockstep), gp_force_estimator,
 linearizer, one mpc_controller per drone and the mission node, here one process per node;
 ``lingp demo`` runs the bridge, the linearizer and the controllers in one ``node_container``
 process (params/layout.yaml), which is faster on a small machine.
-Arguments: preset (realistic|paper), seed, dz, bag (output .mcap path).
+Arguments: scenario (swap | swap_sss | swap_sls | k_over_one: which drones, hence which nodes,
+so the graph is built when the arguments are known), preset (realistic|paper), seed, dz (""
+= the scenario's own height step), bag (output .mcap path).
 """
 
 import os
 
 from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-from lingp_mpc_ros.graph import swap_graph
-from lingp_mpc_ros.planning import load_planner_params
-from lingp_mpc_ros.roles.fly_params import load_fly_params
+from lingp_mpc_ros.graph import swarm_graph
 
 PACKAGE = "lingp_mpc_ros"
 
 
-def generate_launch_description() -> LaunchDescription:
+def graph_nodes(context) -> list:
+    """The Node actions of the scenario named by the ``scenario`` launch argument."""
     params = os.path.join(get_package_share_directory(PACKAGE), "params")
-    fly = load_fly_params()
-    swap_dz_m = load_planner_params().swap.dz_m  # the swap's default height difference
-    graph = swap_graph(LaunchConfiguration("bag"), fly.lower_drone, fly.upper_drone, LaunchConfiguration("preset"),
-                       LaunchConfiguration("seed"), LaunchConfiguration("dz"))
-    nodes = [Node(package=PACKAGE, executable=spec.executable, name=spec.executable, namespace=spec.namespace or None,
-                  parameters=[*(os.path.join(params, f) for f in spec.param_files), dict(spec.params)])
-             for spec in graph.values()]
+    dz = LaunchConfiguration("dz") if context.launch_configurations.get("dz") else None
+    graph = swarm_graph(LaunchConfiguration("bag"), context.launch_configurations["scenario"],
+                        LaunchConfiguration("preset"), LaunchConfiguration("seed"), dz)
+    return [Node(package=PACKAGE, executable=spec.executable, name=spec.executable, namespace=spec.namespace or None,
+                 parameters=[*(os.path.join(params, f) for f in spec.param_files), dict(spec.params)])
+            for spec in graph.values()]
+
+
+def generate_launch_description() -> LaunchDescription:
     return LaunchDescription([
+        DeclareLaunchArgument("scenario", default_value="swap", description="swap | swap_sss | swap_sls | k_over_one"),
         DeclareLaunchArgument("preset", default_value="realistic", description="downwash model: realistic | paper"),
         DeclareLaunchArgument("seed", default_value="0"),
-        DeclareLaunchArgument("dz", default_value=str(swap_dz_m), description="height difference of the swap [m]"),
+        DeclareLaunchArgument("dz", default_value="", description="height step of the scenario [m] ('' = planner.yaml's)"),
         DeclareLaunchArgument("bag", default_value="run.mcap", description="recorder output"),
-        *nodes,
+        OpaqueFunction(function=graph_nodes),
     ])

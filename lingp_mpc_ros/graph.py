@@ -1,4 +1,4 @@
-"""The node graph of a swap experiment, described once: which node plays which role, with which parameters.
+"""The node graph of an experiment with N drones, described once: which node plays which role, with which parameters.
 
 ``lingp demo``, the node tests and ``launch/graph.launch.py`` all start this description
 (the tests add their overrides to it); :mod:`lingp_mpc_ros.launcher` turns it into processes
@@ -6,9 +6,10 @@
 ``launch_ros`` actions. ROS-free: parameter values are passed through untouched, so the launch
 file can pass its launch-argument substitutions.
 
-Roles: ``recorder``, ``sim_bridge`` (lockstep over both drones), ``gp_force_estimator``,
-``linearizer``, ``lower_controller`` (LinMPC-LinGP on the lower drone, the one under the
-downwash), ``upper_controller`` (the onboard PID flies the upper drone's reference) and
+Roles: ``recorder``, ``sim_bridge`` (lockstep over every drone), ``gp_force_estimator``,
+``linearizer``, one ``controller_<drone>`` per drone (an ``mpc_controller`` in the drone's
+namespace: in the pair ``swap`` LinMPC(-LinGP) on the lower drone, the one under the downwash,
+and the onboard PID on the upper one; in a swarm scenario LinMPC(-LinGP) on every drone) and
 ``mission``.
 """
 
@@ -53,36 +54,76 @@ class NodeSpec:
         return ros_args([params_dir / f for f in self.param_files], dict(self.params), namespace=self.namespace)
 
 
-def swap_graph(bag: Any, lower: str, upper: str, preset: Any = "realistic", seed: Any = 0, dz_m: Any = 0.3,
-               overrides: Optional[Mapping[str, Mapping[str, Any]]] = None) -> dict[str, NodeSpec]:
-    """Role -> node of the swap experiment (see the module docstring).
+#: Role of the controller of drone ``<drone>``: ``controller_<drone>`` (params/layout.yaml groups
+#: them all as ``controllers``).
+CONTROLLER_ROLE_PREFIX = "controller_"
+
+
+def controller_role(drone: str) -> str:
+    """The role of ``drone``'s ``mpc_controller`` node."""
+    return f"{CONTROLLER_ROLE_PREFIX}{drone}"
+
+
+def is_controller_role(role: str) -> bool:
+    return role.startswith(CONTROLLER_ROLE_PREFIX)
+
+
+def swarm_graph(bag: Any, scenario: str = "swap", preset: Any = "realistic", seed: Any = 0, dz_m: Any = None,
+                overrides: Optional[Mapping[str, Mapping[str, Any]]] = None) -> dict[str, NodeSpec]:
+    """Role -> node of the experiment of ``scenario`` (see the module docstring).
 
     Parameters
     ----------
     bag
         The recorder's output (.mcap path).
-    lower, upper
-        Drone names (params/fly.yaml ``lower_drone``, ``upper_drone``).
+    scenario
+        ``swap`` (the paper's pair: params/fly.yaml ``lower_drone`` flies the mission's
+        controller, ``upper_drone`` the onboard PID) or a swarm scenario of params/planner.yaml
+        (``swap_sss``, ``swap_sls``, ``k_over_one``: its drones cf1 .. cfN, each of its vehicle
+        type and believing that type, every one flying the mission's controller with every
+        other drone as a neighbour).
     preset, seed, dz_m
-        The simulator's downwash preset and seed; the mission's swap height difference (m).
+        The simulator's downwash preset and seed; the scenario's height step (m; None: planner.yaml's).
     overrides
         Role -> parameters set on top (e.g. a test's shorter mission).
     """
+    from lingp_mpc_ros.experiments.plans import scenario_plan
+    from lingp_mpc_ros.planning import load_planner_params
+    from lingp_mpc_ros.planning.scenarios import SCENARIOS
+    from lingp_mpc_ros.roles.fly_params import load_fly_params
+
+    if scenario not in SCENARIOS:
+        raise ParameterError(f"swarm_graph: scenario={scenario!r}: expected one of {SCENARIOS}")
+    if scenario == "swap":
+        fly = load_fly_params()
+        drones: tuple[str, ...] = (fly.lower_drone, fly.upper_drone)
+        vehicles: dict[str, str] = {}  # sim.yaml's drones; every belief is mpc.yaml's model, every pair "*"
+        controllers = {fly.lower_drone: {"neighbours": [fly.upper_drone]},
+                       fly.upper_drone: {"neighbours": [""], "controller": "pid"}}
+        bridge = {}
+        dz_param = "swap.dz_m"
+    else:
+        plan = scenario_plan(scenario, load_planner_params())
+        drones, vehicles = tuple(plan.tracks), dict(plan.vehicles)
+        controllers = {d: {"neighbours": [n for n in drones if n != d], "vehicle": vehicles[d]} for d in drones}
+        bridge = {"scenario": scenario}
+        dz_param = f"scenarios.{scenario}.dz_m"
+    typed = {"vehicles": [vehicles[d] for d in drones] if vehicles else [""]}
+    mpc = [d for d, p in controllers.items() if p.get("controller") != "pid"]
     graph = {
         "recorder": NodeSpec("recorder", params={"output": bag, "use_sim_time": True}),
         "sim_bridge": NodeSpec("sim_bridge", ("bridge.yaml",), {
-            "mode": "lockstep", "downwash_preset": preset, "seed": seed, "lockstep_drones": [lower, upper]}),
-        "gp_force_estimator": NodeSpec("gp_force_estimator", ("nodes.yaml",)),
-        "linearizer": NodeSpec("linearizer", ("nodes.yaml",)),
-        "lower_controller": NodeSpec("mpc_controller", ("nodes.yaml",), {"drone": lower, "neighbour": upper},
-                                     namespace=f"/{lower}"),
-        "upper_controller": NodeSpec("mpc_controller", ("nodes.yaml",),
-                                     {"drone": upper, "neighbour": "", "controller": "pid"}, namespace=f"/{upper}"),
-        "mission": NodeSpec("mission", ("nodes.yaml",), {"swap.dz_m": dz_m}),
+            "mode": "lockstep", "downwash_preset": preset, "seed": seed, "lockstep_drones": list(drones), **bridge}),
+        "gp_force_estimator": NodeSpec("gp_force_estimator", ("nodes.yaml",), {"drones": list(drones), **typed}),
+        "linearizer": NodeSpec("linearizer", ("nodes.yaml",), {"drones": list(drones), "controlled": mpc, **typed}),
+        **{controller_role(d): NodeSpec("mpc_controller", ("nodes.yaml",), {"drone": d, **p}, namespace=f"/{d}")
+           for d, p in controllers.items()},
+        "mission": NodeSpec("mission", ("nodes.yaml",), {"scenario": scenario,
+                                                         **({dz_param: dz_m} if dz_m is not None else {})}),
     }
     for role, params in (overrides or {}).items():
         if role not in graph:
-            raise ParameterError(f"swap_graph: overrides for role {role!r}: expected one of {sorted(graph)}")
+            raise ParameterError(f"swarm_graph: overrides for role {role!r}: expected one of {sorted(graph)}")
         graph[role] = graph[role].with_params(**params)
     return graph
 

@@ -132,8 +132,21 @@ def _ros_value(value: object) -> str:
     return str(value)
 
 
+#: A layout entry standing for every drone's controller (the graph's ``controller_<drone>`` roles).
+CONTROLLERS_GROUP = "controllers"
+
 #: Nodes of the lockstep that may share a process (params/layout.yaml); the rest run alone.
-LOCKSTEP_ROLES = ("sim_bridge", "linearizer", "lower_controller", "upper_controller")
+LOCKSTEP_ROLES = ("sim_bridge", "linearizer", CONTROLLERS_GROUP)
+
+
+def _members(roles: Sequence[str], graph_roles: Sequence[str]) -> list[str]:
+    """The graph's roles a container's entries name (``controllers``: every controller role, in graph order)."""
+    from lingp_mpc_ros.graph import is_controller_role
+
+    out: list[str] = []
+    for role in roles:
+        out += [r for r in graph_roles if is_controller_role(r)] if role == CONTROLLERS_GROUP else [role]
+    return out
 
 
 def process_layout(path: Path | None = None) -> dict[str, tuple[str, ...]]:
@@ -170,17 +183,18 @@ def group_into_processes(nodes: dict[str, tuple[str, list[str]]],
     from lingp_mpc_ros.nodes.container import NODE_KINDS
 
     for name, roles in layout.items():
-        missing = [r for r in roles if r not in nodes]
+        missing = [r for r in roles if r != CONTROLLERS_GROUP and r not in nodes]
         if missing:
             raise LingpError(f"container {name!r} hosts {missing}, which this graph does not start (it starts {list(nodes)})")
-    container_of = {role: name for name, roles in layout.items() for role in roles}
+    hosted = {name: _members(roles, list(nodes)) for name, roles in layout.items()}
+    container_of = {role: name for name, roles in hosted.items() for role in roles}
     processes: dict[str, tuple[str, list[str]]] = {}
     for role, (exe, args) in nodes.items():
         name = container_of.get(role)
         if name is None:
             processes[role] = (exe, args)
         elif name not in processes:
-            members = [nodes[r] for r in layout[name]]
+            members = [nodes[r] for r in hosted[name]]
             unknown = [e for e, _ in members if e not in NODE_KINDS]
             if unknown:
                 raise LingpError(f"container {name!r}: executables {unknown} cannot share a process; expected {sorted(NODE_KINDS)}")
@@ -190,4 +204,4 @@ def group_into_processes(nodes: dict[str, tuple[str, list[str]]],
 
 def process_of(role: str, layout: dict[str, tuple[str, ...]]) -> str:
     """Name of the process that runs ``role`` (see :func:`group_into_processes`)."""
-    return next((name for name, roles in layout.items() if role in roles), role)
+    return next((name for name, roles in layout.items() if role in _members(roles, [role])), role)

@@ -1,13 +1,18 @@
 """``lingp demo``: the whole ROS graph as separate processes, a mission, and its report.
 
-Graph (:func:`lingp_mpc_ros.graph.swap_graph`): ``recorder`` (everything to
+Graph (:func:`lingp_mpc_ros.graph.swarm_graph`): ``recorder`` (everything to
 ``runs/<timestamp>/run.mcap``), ``sim_bridge`` (lockstep), ``gp_force_estimator``,
-``linearizer``, one ``mpc_controller`` per drone (the lower drone LinMPC, the upper one the
-onboard PID on its setpoints) and ``mission``, which
-flies a data-collection phase, has the GP fitted, then the swap at ``--dz`` without and
-with the GP. The bridge, the linearizer and the controllers share one process as
-params/layout.yaml says (``containers: {}`` there: one process per node). Prints the
-summary table and writes ``z_tracking.png`` next to the bag.
+``linearizer``, one ``mpc_controller`` per drone and ``mission``, which flies a
+data-collection phase, has the GP fitted, then the swap without and with the GP. Without
+``--scenario`` (the pair ``swap``): the lower drone flies LinMPC, the upper one the onboard
+PID on its setpoints, the collection is the sweeps of params/fly.yaml, the swap is at
+``--dz``. With ``--scenario swap_sss`` (or ``swap_sls``, ``k_over_one``): every drone of the
+scenario flies LinMPC with every other one as a neighbour, the collection is the scenario
+flown with nominal LinMPC (see the mission node), and the summary has every drone and the
+worst one per phase. The bridge, the linearizer and the controllers share one process as
+params/layout.yaml says (``containers: {}`` there: one process per node). Prints the summary
+table and writes ``z_tracking.png`` (the lower drone; a swarm: the worst drone of the last swap)
+next to the bag.
 """
 
 from __future__ import annotations
@@ -22,26 +27,29 @@ from lingp_mpc_ros.errors import LingpError
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
+    from lingp_mpc_ros.planning.scenarios import SCENARIOS
+
     parser = subparsers.add_parser("demo", help="the main job: collect, fit the GP, fly the swap with and without it")
+    parser.add_argument("--scenario", choices=SCENARIOS, default="swap",
+                        help="the pair swap (default) or a swarm scenario of params/planner.yaml")
     parser.add_argument("--preset", choices=["paper", "realistic"], default="realistic", help="downwash model of the simulator")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--dz", type=float, default=None, help="height difference of the swap [m] (default: params/planner.yaml swap.dz_m)")
+    parser.add_argument("--dz", type=float, default=None,
+                        help="height step of the scenario [m] (default: params/planner.yaml swap.dz_m or scenarios.<name>.dz_m)")
     parser.add_argument("--out", default="runs", help="parent folder of the run folder")
     parser.add_argument("--timeout", type=float, default=170.0, help="wall-clock limit of the mission [s]")
     parser.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    from lingp_mpc_ros.roles.fly_params import load_fly_params
     from lingp_mpc_ros.experiments.graph_report import phase_reports, plot_z_tracking, summary_table
-    from lingp_mpc_ros.graph import process_args, swap_graph
+    from lingp_mpc_ros.graph import process_args, swarm_graph
     from lingp_mpc_ros.launcher import Launcher, group_into_processes, process_layout
     from lingp_mpc_ros.params import params_dir
     from lingp_mpc_ros.planning import load_planner_params
+    from lingp_mpc_ros.planning.scenarios import scenario_dz_m
 
-    fly = load_fly_params()
-    dz_m = load_planner_params().swap.dz_m if args.dz is None else args.dz
-    lower, upper = fly.lower_drone, fly.upper_drone
+    dz_m = scenario_dz_m(args.scenario, load_planner_params()) if args.dz is None else args.dz
     run_dir = Path(args.out) / datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
     bag = run_dir / "run.mcap"
     env = {}
@@ -49,7 +57,9 @@ def run(args: argparse.Namespace) -> int:
         env["ROS_DOMAIN_ID"] = str(1 + os.getpid() % 100)  # keep concurrent demos apart
     started = time.monotonic()
     print(f"lingp demo: run folder {run_dir} (logs in {run_dir / 'logs'})", flush=True)
-    nodes = process_args(swap_graph(str(bag), lower, upper, args.preset, args.seed, dz_m), params_dir())
+    graph = swarm_graph(str(bag), args.scenario, args.preset, args.seed, dz_m)
+    drones = list(graph["sim_bridge"].params["lockstep_drones"])
+    nodes = process_args(graph, params_dir())
     mission_exe, mission_args = nodes.pop("mission")
     with Launcher(run_dir / "logs", env) as launch:
         # params/layout.yaml: the lockstep's nodes share one process by default.
@@ -59,8 +69,30 @@ def run(args: argparse.Namespace) -> int:
         code = launch.wait(mission, args.timeout)
         if code != 0:
             raise LingpError(f"the mission failed (exit code {code}); see {mission.log_path}")
-    reports = phase_reports(bag, lower)
-    print(summary_table(reports))
-    png = plot_z_tracking(reports, run_dir / "z_tracking.png", f"swap at dz = {dz_m} m, preset {args.preset}, seed {args.seed}")
+    title = f"{args.scenario} at dz = {dz_m} m, preset {args.preset}, seed {args.seed}"
+    if args.scenario == "swap":
+        reports = phase_reports(bag, drones[0])
+        print(summary_table(reports))
+    else:
+        by_drone = {d: phase_reports(bag, d) for d in drones}
+        for d, drone_reports in by_drone.items():
+            print(f"{d}:\n{summary_table(drone_reports)}")
+        worst = worst_drone_reports(by_drone)
+        print("worst drone per phase:\n" + "\n".join(f"{name:<14} {d:<6} RMS z error {rms * 100:.2f} cm"
+                                                     for name, d, rms in worst))
+        reports = by_drone[worst[-1][1]]
+    png = plot_z_tracking(reports, run_dir / "z_tracking.png", title)
     print(f"bag: {bag}\nplot: {png}\nwall time: {time.monotonic() - started:.1f} s")
     return 0
+
+
+def worst_drone_reports(by_drone: dict) -> list[tuple[str, str, float]]:
+    """(phase name, the drone with the largest RMS z error in it, that error in m) per phase, in order."""
+    names = [r.name for r in next(iter(by_drone.values()))]
+    out = []
+    for name in names:
+        rms = {d: next(r.rms_z_error_m for r in reports if r.name == name)
+               for d, reports in by_drone.items() if any(r.name == name for r in reports)}
+        drone = max(rms, key=rms.get)
+        out.append((name, drone, rms[drone]))
+    return out

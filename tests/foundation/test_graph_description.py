@@ -11,8 +11,7 @@ import types
 import pytest
 
 from lingp_mpc_ros.errors import ParameterError
-from lingp_mpc_ros.roles.fly_params import load_fly_params
-from lingp_mpc_ros.graph import process_args, swap_graph
+from lingp_mpc_ros.graph import controller_role, process_args, swarm_graph
 from lingp_mpc_ros.params import params_dir
 from tests.conftest import REPO_ROOT
 
@@ -27,7 +26,7 @@ class Recorded:
 def load_launch_description(monkeypatch):
     stand_ins = {
         "launch": {"LaunchDescription": Recorded},
-        "launch.actions": {"DeclareLaunchArgument": Recorded},
+        "launch.actions": {"DeclareLaunchArgument": Recorded, "OpaqueFunction": Recorded},
         "launch.substitutions": {"LaunchConfiguration": Recorded},
         "launch_ros": {},
         "launch_ros.actions": {"Node": Recorded},
@@ -43,14 +42,16 @@ def load_launch_description(monkeypatch):
     return module.generate_launch_description()
 
 
-def test_the_launch_file_starts_every_node_of_the_described_graph(monkeypatch):
+@pytest.mark.parametrize("scenario", ["swap", "swap_sss"])
+def test_the_launch_file_starts_every_node_of_the_described_graph(monkeypatch, scenario):
     description = load_launch_description(monkeypatch)
     actions = description.args[0]
-    nodes = [a.kwargs for a in actions if "executable" in a.kwargs]
-    arguments = {a.args[0] for a in actions if "executable" not in a.kwargs}
-    assert arguments == {"preset", "seed", "dz", "bag"}
-    fly = load_fly_params()
-    graph = swap_graph("bag.mcap", fly.lower_drone, fly.upper_drone)
+    arguments = {a.args[0] for a in actions if "function" not in a.kwargs}
+    assert arguments == {"scenario", "preset", "seed", "dz", "bag"}
+    (opaque,) = [a for a in actions if "function" in a.kwargs]
+    context = types.SimpleNamespace(launch_configurations={"scenario": scenario, "dz": ""})
+    nodes = [a.kwargs for a in opaque.kwargs["function"](context)]
+    graph = swarm_graph("bag.mcap", scenario)
     assert [(n["executable"], n["namespace"]) for n in nodes] == \
         [(s.executable, s.namespace or None) for s in graph.values()]
     for node, spec in zip(nodes, graph.values()):
@@ -60,23 +61,45 @@ def test_the_launch_file_starts_every_node_of_the_described_graph(monkeypatch):
     # The launch arguments reach the nodes as substitutions.
     bridge = nodes[list(graph).index("sim_bridge")]["parameters"][-1]
     assert bridge["downwash_preset"].args == ("preset",) and bridge["seed"].args == ("seed",)
-    assert bridge["lockstep_drones"] == [fly.lower_drone, fly.upper_drone]
+    assert bridge["lockstep_drones"] == graph["sim_bridge"].params["lockstep_drones"]
 
 
-def test_every_parameter_file_the_graph_names_exists():
-    graph = swap_graph("bag.mcap", "cf1", "cf2")
+@pytest.mark.parametrize("scenario", ["swap", "swap_sss", "swap_sls"])
+def test_every_parameter_file_the_graph_names_exists(scenario):
+    graph = swarm_graph("bag.mcap", scenario)
     for spec in graph.values():
         for f in spec.param_files:
             assert (params_dir() / f).is_file(), f
 
 
+def test_a_swarm_graph_has_one_controller_per_drone_each_with_every_other_drone_as_neighbour():
+    from lingp_mpc_ros.experiments.plans import scenario_plan
+    from lingp_mpc_ros.planning import load_planner_params
+
+    vehicles = scenario_plan("swap_sls", load_planner_params()).vehicles  # the truth: params/planner.yaml
+    graph = swarm_graph("bag.mcap", "swap_sls", dz_m=0.4)
+    drones = list(vehicles)
+    assert [r for r in graph if r.startswith("controller_")] == [controller_role(d) for d in drones]
+    for d in drones:
+        spec = graph[controller_role(d)]
+        assert spec.namespace == f"/{d}" and spec.params["vehicle"] == vehicles[d]
+        assert spec.params["neighbours"] == [n for n in drones if n != d] and "controller" not in spec.params
+    assert graph["sim_bridge"].params["lockstep_drones"] == drones and graph["sim_bridge"].params["scenario"] == "swap_sls"
+    for role in ("linearizer", "gp_force_estimator"):
+        assert graph[role].params["drones"] == drones and graph[role].params["vehicles"] == [vehicles[d] for d in drones]
+    assert graph["linearizer"].params["controlled"] == drones
+    assert dict(graph["mission"].params) == {"scenario": "swap_sls", "scenarios.swap_sls.dz_m": 0.4}
+    with pytest.raises(ParameterError, match="'swap_xyz'"):
+        swarm_graph("bag.mcap", "swap_xyz")
+
+
 def test_overrides_go_on_top_and_an_unknown_role_is_named():
-    graph = swap_graph("bag.mcap", "cf1", "cf2", overrides={"lower_controller": {"lingp_wait_s": 2.0}})
-    lower = graph["lower_controller"]
-    assert dict(lower.params) == {"drone": "cf1", "neighbour": "cf2", "lingp_wait_s": 2.0}
-    exe, args = process_args(graph, params_dir())["lower_controller"]
+    graph = swarm_graph("bag.mcap", overrides={"controller_cf1": {"lingp_wait_s": 2.0}})
+    lower = graph["controller_cf1"]
+    assert dict(lower.params) == {"drone": "cf1", "neighbours": ["cf2"], "lingp_wait_s": 2.0}
+    exe, args = process_args(graph, params_dir())["controller_cf1"]
     assert exe == "mpc_controller"
     assert args == ["--ros-args", "--params-file", str(params_dir() / "nodes.yaml"), "-p", "drone:=cf1",
-                    "-p", "neighbour:=cf2", "-p", "lingp_wait_s:=2.0", "-r", "__ns:=/cf1"]
+                    "-p", "neighbours:=['cf2']", "-p", "lingp_wait_s:=2.0", "-r", "__ns:=/cf1"]
     with pytest.raises(ParameterError, match="'lower'"):
-        swap_graph("bag.mcap", "cf1", "cf2", overrides={"lower": {}})
+        swarm_graph("bag.mcap", overrides={"lower": {}})

@@ -11,7 +11,9 @@ from pathlib import Path
 import pytest
 
 from lingp_mpc_ros.bag import bag_info
-from lingp_mpc_ros.launcher import process_layout
+from lingp_mpc_ros.graph import process_args, swarm_graph
+from lingp_mpc_ros.launcher import group_into_processes, process_layout
+from lingp_mpc_ros.params import params_dir
 from tests.harness import ros_env, next_domain_id, wait_until
 
 pytestmark = pytest.mark.node  # starts ROS 2 processes (or DDS participants) without ros_graph
@@ -53,7 +55,7 @@ def test_ctrl_c_stops_the_whole_graph_and_closes_the_bag(tmp_path):
         wait_until(flying, timeout_s=120, what="the mission's first phase", poll_s=0.2)
         children = _descendants(demo.pid)
         # recorder, bridge, estimator, linearizer, 2 controllers, mission; a container of params/layout.yaml hosts several
-        n_processes = 7 - sum(len(roles) - 1 for roles in process_layout().values())
+        n_processes = len(group_into_processes(process_args(swarm_graph("run.mcap"), params_dir()), process_layout()))
         assert len(children) >= n_processes, children
         demo.send_signal(signal.SIGINT)
         output, _ = demo.communicate(timeout=60)

@@ -21,6 +21,7 @@ from lingp_mpc_ros.gp.model import GPModel
 from lingp_mpc_ros.interfaces import FAILSAFE_HOLD, FAILSAFE_NOMINAL_MPC, odometry_from_msg, status_from_msg
 from lingp_mpc_ros.timing import load_timing
 from tests.harness import RosGraph
+from lingp_mpc_ros.graph import controller_role
 from lingp_mpc_ros.launcher import process_layout, process_of
 from tests.nodes.graph import FLY, LOWER, PATIENT_WAITS, UPPER, mission_plan, start_graph, stop_recording
 
@@ -36,7 +37,7 @@ GRAPH_TYPES = {
     f"/{LOWER}/lingp": "lingp_mpc_msgs/msg/LinearizedGP",
     f"/{LOWER}/status": "lingp_mpc_msgs/msg/ControllerStatus",
     "/cf2/cmd_position": "lingp_mpc_msgs/msg/PositionSetpoint",
-    "/gp/model": "lingp_mpc_msgs/msg/GPModel",
+    "/gp/model": "lingp_mpc_msgs/msg/GPForceModel",
 }
 
 
@@ -51,7 +52,7 @@ def fly_graph(tmp_path: Path, model: Path, name: str) -> Path:
             assert proc.running or proc is procs["mission"], f"{proc.exe} died:\n{proc.output()}"
         assert stop_recording(procs) == 0
         # With patient waits no controller may have given up on an input (it says so when it does).
-        controller = procs[process_of("lower_controller", process_layout())]
+        controller = procs[process_of(controller_role(LOWER), process_layout())]
         assert "going on with the last one" not in controller.output(), controller.output()[-2000:]
     finally:
         graph.close()
@@ -209,4 +210,4 @@ def test_killed_linearizer_and_nan_odometry_are_survived(ros_graph, tmp_path, co
     assert after and all(s.failsafe == FAILSAFE_NOMINAL_MPC and not s.lingp_used for s in after)
     first_nominal = min(s.t_s for s in statuses if s.t_s > last_lingp_t and s.failsafe == FAILSAFE_NOMINAL_MPC)
     assert first_nominal - last_lingp_t <= 0.3 + 0.011  # the limit, resolved at the 100 Hz control ticks
-    assert procs["lower_controller"].running and procs["sim_bridge"].running
+    assert procs[controller_role(LOWER)].running and procs["sim_bridge"].running

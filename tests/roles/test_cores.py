@@ -103,3 +103,23 @@ def test_force_estimator_recovers_a_known_constant_force():
     s = core.samples()
     np.testing.assert_allclose(s.f_a_n[:, 2], force, atol=1e-9)
     np.testing.assert_allclose(s.pair_d_m[:, 0], 0.05, atol=1e-12)
+
+
+
+def test_force_estimator_rows_carry_every_neighbour_with_its_name_and_vehicle_type():
+    # Three drones, one with commands: its rows have K = 2 slots, in the neighbours' name order,
+    # typed from the map (a drone not in it is "*"); the offsets are the poses' (hand-set truth).
+    mass, kf = 0.027, 2.882e-8
+    core = ForceEstimatorCore(mass, kf, motor_tau_s=0.0, vehicle_types={"cf1": "cf2x", "cf3": "cf21_parrot"})
+    for k in range(200):
+        t = k * 0.01
+        core.add_odometry("cf1", t, [0, 0, 1.0], [0, 0, 0, 1], [0, 0, 0])
+        core.add_command("cf1", t, [mass * 9.81 / (4 * kf)] * 4)
+        core.add_pose("cf3", t, [0.1, 0, 1.6])
+        core.add_pose("cf2", t, [0.05, 0, 1.3])
+    s = core.samples()
+    assert s.d_m.shape[1:] == (2, 3)
+    assert set(map(tuple, s.neighbour_name)) == {("cf2", "cf3")} and set(s.self_type) == {"cf2x"}
+    assert set(map(tuple, s.neighbour_type)) == {("*", "cf21_parrot")}
+    np.testing.assert_allclose(s.d_m[:, 0], np.tile([0.05, 0, 0.3], (len(s), 1)), atol=1e-12)
+    np.testing.assert_allclose(s.d_m[:, 1], np.tile([0.1, 0, 0.6], (len(s), 1)), atol=1e-12)
