@@ -15,8 +15,8 @@ its stream in batches, niced, and may be seconds behind the sim, so a refit of "
 would see a different data set in every run. ``initial_model`` (.npz, a pair or a swarm model)
 is published at start as version 1 when given.
 
-Parameters: params/nodes.yaml ``/gp_force_estimator`` (+ mpc.yaml model belief, fly.yaml
-estimator lag, gp.yaml fit settings).
+Parameters: params/nodes.yaml ``/gp_force_estimator`` (+ mpc.yaml model belief, or each typed
+drone's own type of params/vehicles.yaml; fly.yaml estimator lag, gp.yaml fit settings).
 """
 
 from __future__ import annotations
@@ -42,6 +42,7 @@ from lingp_mpc_ros.flightdata.config import load_flightdata_params
 from lingp_mpc_ros.gp.config import load_gp_config
 from lingp_mpc_ros.gp.swarm_model import SwarmForceModel
 from lingp_mpc_ros.gp.training import fit_force_model
+from lingp_mpc_ros.model.quad_params import quadrotor_params_for
 from lingp_mpc_ros.interfaces import fill_ros_message, force_model_msg, motor_command_from_msg, odometry_from_raw
 from lingp_mpc_ros.interfaces.cdr_state import decode_pose_stamped
 from lingp_mpc_ros.nodes.common import (
@@ -71,8 +72,11 @@ class GpForceEstimatorNode(Node):
             raise ParameterError(f"gp_force_estimator: parameter refit_data_wait_s={self.refit_data_wait_s!r}: "
                                  "expected a finite number > 0 s")
         model = load_mpc_params().model
+        # A typed drone is believed to be its type (as its controller believes), the others mpc.yaml's model.
+        beliefs = {d: (q.mass_kg, q.kf_n_per_radps2) for d, q in
+                   ((d, quadrotor_params_for(t, {"gravity_mps2": model.gravity_mps2})) for d, t in vehicle_types.items())}
         self.core = ForceEstimatorCore(model.mass_kg, model.kf_n_per_radps2, load_fly_params().estimator.motor_tau_s,
-                                       load_flightdata_params(), load_gp_config(), vehicle_types)
+                                       load_flightdata_params(), load_gp_config(), vehicle_types, beliefs)
         self._lock = threading.Lock()          # guards the core's data set
         self._fit_lock = threading.Lock()      # one fit at a time
         self._next_refit_s = self.refit_period_s if self.refit_period_s > 0 else None

@@ -59,7 +59,8 @@ class ForceEstimatorCore:
     Parameters
     ----------
     mass_kg, kf_n_per_radps2
-        Believed mass (kg) and thrust coefficient (N/(rad/s)^2), e.g. params/mpc.yaml ``model``.
+        Believed mass (kg) and thrust coefficient (N/(rad/s)^2), e.g. params/mpc.yaml ``model``,
+        of every drone not in ``beliefs``.
     motor_tau_s
         Believed rotor-speed lag (s), params/fly.yaml ``estimator.motor_tau_s``.
     flight_params, gp_config
@@ -67,17 +68,21 @@ class ForceEstimatorCore:
     vehicle_types
         Drone id -> vehicle type (params/vehicles.yaml), so the fit has one component per type
         pair; drones not in it are of type ``"*"`` (None: untyped, one shared component).
+    beliefs
+        Drone id -> its own (mass kg, kf N/(rad/s)^2), e.g. of its vehicle type.
     """
 
     def __init__(self, mass_kg: float, kf_n_per_radps2: float, motor_tau_s: float,
                  flight_params: Optional[FlightDataParams] = None, gp_config: Optional[GPConfig] = None,
-                 vehicle_types: Optional[Mapping[str, str]] = None) -> None:
+                 vehicle_types: Optional[Mapping[str, str]] = None,
+                 beliefs: Optional[Mapping[str, tuple[float, float]]] = None) -> None:
         self.mass_kg = float(mass_kg)
         self.kf = float(kf_n_per_radps2)
         self.motor_tau_s = float(motor_tau_s)
         self.flight_params = flight_params or FlightDataParams()
         self.gp_config = gp_config or GPConfig()
         self.vehicle_types = dict(vehicle_types or {})
+        self.beliefs = {d: (float(m), float(k)) for d, (m, k) in (beliefs or {}).items()}
         self.version = 0
         self._odom: dict[str, _Track] = {}
         self._cmd: dict[str, _Track] = {}
@@ -105,8 +110,9 @@ class ForceEstimatorCore:
         omega_sq, valid = commanded_rotor_sq_at(t, ct, cu, self.motor_tau_s)
         if valid.sum() < 2:
             return None
+        mass_kg, kf = self.beliefs.get(drone, (self.mass_kg, self.kf))
         return FlightData.from_rotor_speeds(drone, t[valid], rows[valid, 0:3], rows[valid, 3:7], rows[valid, 7:10],
-                                            omega_sq[valid], self.kf, self.mass_kg, source="estimator")
+                                            omega_sq[valid], kf, mass_kg, source="estimator")
 
     def samples(self) -> InteractionSamples:
         """Interaction samples of every drone with commands against all other posed drones."""

@@ -123,3 +123,19 @@ def test_force_estimator_rows_carry_every_neighbour_with_its_name_and_vehicle_ty
     assert set(map(tuple, s.neighbour_type)) == {("*", "cf21_parrot")}
     np.testing.assert_allclose(s.d_m[:, 0], np.tile([0.05, 0, 0.3], (len(s), 1)), atol=1e-12)
     np.testing.assert_allclose(s.d_m[:, 1], np.tile([0.1, 0, 0.6], (len(s), 1)), atol=1e-12)
+
+
+def test_force_estimator_uses_each_drones_own_belief():
+    # The same hover commands on a drone believed twice as heavy: at rest f_a = -m g_vec - R f_u
+    # (g_vec = (0, 0, -g)) is 2 m g - m g = +m g up (hand-worked); the default belief's stays at 0.
+    mass, kf = 0.027, 2.882e-8
+    core = ForceEstimatorCore(mass, kf, motor_tau_s=0.0, beliefs={"cf2": (2 * mass, kf)})
+    for k in range(200):
+        t = k * 0.01
+        for d, p in (("cf1", [0, 0, 1.0]), ("cf2", [0.5, 0, 1.0])):
+            core.add_odometry(d, t, p, [0, 0, 0, 1], [0, 0, 0])
+            core.add_command(d, t, [mass * 9.81 / (4 * kf)] * 4)
+            core.add_pose(d, t, p)
+    s = core.samples()
+    np.testing.assert_allclose(s.f_a_n[s.self_name == "cf1", 2], 0.0, atol=1e-9)
+    np.testing.assert_allclose(s.f_a_n[s.self_name == "cf2", 2], mass * 9.81, rtol=1e-9)
