@@ -134,3 +134,19 @@ def test_a_missing_parameter_or_a_default_without_a_parameter_names_the_file(ros
     ros.append(other)
     with pytest.raises(ParameterError, match=r"nodes\.yaml:/replayer: no parameter\(s\) \['speed'\]"):
         declare_parameters(other, "nodes.yaml", "replayer", {"speed": 2.0})
+
+
+def test_bad_vehicles_or_neighbours_are_rejected_naming_the_parameter(ros):
+    from lingp_mpc_ros.nodes.linearizer import LinearizerNode
+    from lingp_mpc_ros.nodes.mpc_controller import MpcControllerNode
+    from lingp_mpc_ros.vehicles import UnknownVehicleError
+
+    with pytest.raises(ParameterError, match=r"linearizer: parameter vehicles=\['cf2x'\]: expected one type per drone"):
+        LinearizerNode(cli_args=["--ros-args", "-p", "vehicles:=['cf2x']"])
+    with pytest.raises(UnknownVehicleError, match="'cf9x'"):
+        LinearizerNode(cli_args=["--ros-args", "-p", "vehicles:=['cf2x','cf9x']"])
+    with pytest.raises(ParameterError, match=r"mpc_controller: parameter neighbours=\['cf2', 'cf1'\]"):
+        MpcControllerNode(cli_args=["--ros-args", "-p", "drone:=cf1", "-p", "neighbours:=['cf2','cf1']"])
+    node = LinearizerNode(cli_args=["--ros-args", "-p", "vehicles:=['cf2x','cf21_parrot']"])
+    ros.append(node)
+    assert node.core.vehicle_types == {"cf1": "cf2x", "cf2": "cf21_parrot"}
