@@ -117,10 +117,14 @@ def gp_model_from_msg(msg: Any) -> GPModel:
     return GPModel.from_dict(gp_model_dict_from_msg(msg))
 
 
+def _optional(msg: Any, name: str) -> Any:
+    """Field ``name`` of a dict- or attribute-style message, None where it has none (an older type)."""
+    return msg.get(name) if isinstance(msg, dict) else getattr(msg, name, None)
+
+
 def component_key_of_msg(msg: Any) -> tuple[str, str]:
     """(receiver type, source type) of a GPModel message; "" (or a message without the fields) = "*"."""
-    return tuple(str(getattr(msg, f, None) or (msg.get(f) if isinstance(msg, dict) else "") or ANY_TYPE)
-                 for f in ("receiver_type", "source_type"))
+    return tuple(str(v) if v else ANY_TYPE for v in (_optional(msg, "receiver_type"), _optional(msg, "source_type")))
 
 
 def force_model_msg(model: GPModel | SwarmForceModel, t_s: float, n_samples: int = 0) -> dict:
@@ -142,10 +146,7 @@ def force_model_from_msg(msg: Any) -> SwarmForceModel:
 
     Errors name the component and the field.
     """
-    if isinstance(msg, dict):
-        parts = msg.get("components")
-    else:
-        parts = getattr(msg, "components", None)
+    parts = _optional(msg, "components")
     if parts is None:  # a bare GPModel: the pair model of an earlier version
         model = gp_model_from_msg(msg)
         return SwarmForceModel({(ANY_TYPE, ANY_TYPE): model}, model_version=model.model_version)
