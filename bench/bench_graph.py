@@ -30,6 +30,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import atexit
 import os
 import shutil
 
@@ -40,6 +41,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 # Before the package reads any parameter file: the 5-drone row is k_over_one with k = 4.
 _PARAMS = Path(tempfile.mkdtemp(prefix="bench_graph_params_"))
+atexit.register(shutil.rmtree, _PARAMS, ignore_errors=True)
 shutil.copytree(ROOT / "params", _PARAMS, dirs_exist_ok=True)
 _planner = yaml.safe_load((_PARAMS / "planner.yaml").read_text())
 _planner["/planner"]["ros__parameters"]["scenarios"]["k_over_one"]["k"] = 4
