@@ -2,8 +2,9 @@
 # bench/bench_graph.py start them: each container is one `node_container` process hosting the
 # listed roles, the same node classes with their own names, namespaces and parameters, talking
 # over the same topics. Roles: sim_bridge, linearizer, controllers (every drone's mpc_controller,
-# however many drones the scenario has); a role in no container runs in a process of its own (`containers: {}`: one process per node). The
-# estimator, the mission and the recorder always have their own (they are batched and niced).
+# however many drones the scenario has); a role in no container runs in a process of its own
+# (`containers: {}`: one process per node). The estimator, the mission and the recorder always
+# have their own (they are batched and niced).
 #
 # Why one process: the lockstep is a chain (bridge -> controllers -> bridge) that cannot run in
 # parallel anyway, and on 2 cores every process it wakes costs ~0.3-0.4 ms of CPU per message

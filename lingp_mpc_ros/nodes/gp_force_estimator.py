@@ -35,6 +35,7 @@ from nav_msgs.msg import Odometry
 from rclpy.node import Node
 
 from lingp_mpc_ros.control import load_mpc_params
+from lingp_mpc_ros.control.mpc_params import mpc_params_for_vehicle
 from lingp_mpc_ros.errors import LingpError, ParameterError
 from lingp_mpc_ros.roles.fly_params import load_fly_params
 from lingp_mpc_ros.roles.force_estimator import ForceEstimatorCore
@@ -42,7 +43,6 @@ from lingp_mpc_ros.flightdata.config import load_flightdata_params
 from lingp_mpc_ros.gp.config import load_gp_config
 from lingp_mpc_ros.gp.swarm_model import SwarmForceModel
 from lingp_mpc_ros.gp.training import fit_force_model
-from lingp_mpc_ros.model.quad_params import quadrotor_params_for
 from lingp_mpc_ros.interfaces import fill_ros_message, force_model_msg, motor_command_from_msg, odometry_from_raw
 from lingp_mpc_ros.interfaces.cdr_state import decode_pose_stamped
 from lingp_mpc_ros.nodes.common import (
@@ -71,10 +71,13 @@ class GpForceEstimatorNode(Node):
         if not (math.isfinite(self.refit_data_wait_s) and self.refit_data_wait_s > 0.0):
             raise ParameterError(f"gp_force_estimator: parameter refit_data_wait_s={self.refit_data_wait_s!r}: "
                                  "expected a finite number > 0 s")
-        model = load_mpc_params().model
-        # A typed drone is believed to be its type (as its controller believes), the others mpc.yaml's model.
-        beliefs = {d: (q.mass_kg, q.kf_n_per_radps2) for d, q in
-                   ((d, quadrotor_params_for(t, {"gravity_mps2": model.gravity_mps2})) for d, t in vehicle_types.items())}
+        mpc = load_mpc_params()
+        model = mpc.model
+        # A typed drone is believed to be its type (its controller's belief), the others mpc.yaml's model.
+        beliefs = {}
+        for d, vehicle in vehicle_types.items():
+            own = mpc_params_for_vehicle(mpc, vehicle).model
+            beliefs[d] = (own.mass_kg, own.kf_n_per_radps2)
         self.core = ForceEstimatorCore(model.mass_kg, model.kf_n_per_radps2, load_fly_params().estimator.motor_tau_s,
                                        load_flightdata_params(), load_gp_config(), vehicle_types, beliefs)
         self._lock = threading.Lock()          # guards the core's data set
