@@ -71,7 +71,8 @@ def run(args: argparse.Namespace) -> int:
             raise LingpError(f"the mission failed (exit code {code}); see {mission.log_path}")
     title = f"{args.scenario} at dz = {dz_m} m, preset {args.preset}, seed {args.seed}"
     if args.scenario == "swap":
-        reports = phase_reports(bag, drones[0])
+        plotted = drones[0]
+        reports = phase_reports(bag, plotted)
         print(summary_table(reports))
     else:
         by_drone = {d: phase_reports(bag, d) for d in drones}
@@ -80,8 +81,9 @@ def run(args: argparse.Namespace) -> int:
         worst = worst_drone_reports(by_drone)
         print("worst drone per phase:\n" + "\n".join(f"{name:<14} {d:<6} RMS z error {rms * 100:.2f} cm"
                                                      for name, d, rms in worst))
-        reports = by_drone[worst[-1][1]]
-    png = plot_z_tracking(reports, run_dir / "z_tracking.png", title)
+        plotted = worst[-1][1]
+        reports = by_drone[plotted]
+    png = plot_z_tracking(reports, run_dir / "z_tracking.png", title, plotted)
     print(f"bag: {bag}\nplot: {png}\nwall time: {time.monotonic() - started:.1f} s")
     return 0
 

@@ -21,7 +21,7 @@ from lingp_mpc_ros.interfaces import odometry_from_msg, status_from_msg, traject
 
 @dataclasses.dataclass(frozen=True)
 class PhaseReport:
-    """One phase of the mission with the lower drone's tracking over its metric window."""
+    """One phase of the mission with one drone's tracking over its metric window (the pair swap: the lower drone)."""
 
     name: str
     kind: str
@@ -87,8 +87,9 @@ def summary_table(reports: list[PhaseReport]) -> str:
     return "\n".join(lines)
 
 
-def plot_z_tracking(reports: list[PhaseReport], png: Path, title: str) -> Path:
-    """z of the lower drone and its reference in every swap phase, against time in the window (PNG)."""
+def plot_z_tracking(reports: list[PhaseReport], png: Path, title: str, drone: str) -> Path:
+    """z of ``drone`` (the one ``reports`` are of) and its reference in every swap phase, against
+    time in the window (PNG)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -102,7 +103,7 @@ def plot_z_tracking(reports: list[PhaseReport], png: Path, title: str) -> Path:
     if swaps:
         ax.plot(swaps[0].t_s - swaps[0].window_s[0], swaps[0].z_ref_m, "k--", label="reference")
     ax.set_xlabel("time in the swap window [s]")
-    ax.set_ylabel("lower drone z [m]")
+    ax.set_ylabel(f"{drone} z [m]")
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
     ax.legend()
