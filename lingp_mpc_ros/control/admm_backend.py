@@ -190,12 +190,27 @@ class AdmmBackend:
         )
         self._lo = np.concatenate([np.full(NU * n, problem.u_lo), np.full(2 * n, -problem.tilt_max_rad)])
         self._hi = np.concatenate([np.full(NU * n, problem.u_hi), np.full(2 * n, problem.tilt_max_rad)])
+        self._shift_idx = self._build_shift_index()
+        # Prediction x_1..x_N = [Sx | Sw | Su] [x0; w; u] as one product per solve.
+        self._pred_map = np.ascontiguousarray(np.hstack([problem.sx, problem.sw, problem.su]))
+        self._theta = np.empty(self._fixed_map.shape[1])
+        self._pred_in = np.empty(self._pred_map.shape[1])
         self.reset()
 
     def reset(self) -> None:
         """Forget the warm start (slacks and duals to zero)."""
         self._slack: np.ndarray | None = None
         self._dual: np.ndarray | None = None
+
+    def _build_shift_index(self) -> np.ndarray:
+        """Gather index of the warm start shifted by one step (last step repeated), per slack block."""
+        n = self._n
+        idx, start = [], 0
+        for width in (NU, 2, 3):
+            rows = np.minimum(np.arange(n) + 1, n - 1)
+            idx.append(start + (rows[:, None] * width + np.arange(width)).ravel())
+            start += n * width
+        return np.concatenate(idx)
 
     def _build_maps(self) -> tuple[np.ndarray, np.ndarray]:
         """Apply the Riccati passes to unit inputs: constrained outputs = F theta + L (slack - dual).
@@ -229,55 +244,58 @@ class AdmmBackend:
         split = int(offsets[4])
         return np.ascontiguousarray(out[:, :split]), np.ascontiguousarray(out[:, split:])
 
-    def _shift(self, vec: np.ndarray) -> np.ndarray:
-        n = self._n
-        out = vec.copy()
-        start = 0
-        for width in (NU, 2, 3):
-            block = out[start : start + n * width].reshape(n, width)
-            block[:-1] = block[1:].copy()
-            start += n * width
-        return out
-
     def solve(self, step: StepData, max_iter: int | None = None) -> QpResult:
-        """Run ADMM for one step's data, warm-started from the previous solution shifted by one step."""
+        """Run ADMM for one step's data, warm-started from the previous solution shifted by one step.
+
+        The hot path only does the iteration's arithmetic: maps, bounds and the shift index are
+        built once in the constructor, and the projection runs only on the steps whose half-spaces
+        are active (elsewhere it is the identity).
+        """
         t0 = time.perf_counter()
-        p, n, rho_vec = self.problem, self._n, self._rho_vec
+        p, n, nbx = self.problem, self._n, self._n_box
         max_iter = self.settings.max_iter if max_iter is None else int(max_iter)
-        theta = np.concatenate([step.x0, step.x_ref[1:].ravel(), step.u_ref.ravel(), step.w.ravel()])
+        theta = self._theta
+        nx_ref = NX * n
+        theta[:NX] = step.x0
+        theta[NX : NX + nx_ref] = step.x_ref[1:].ravel()
+        theta[NX + nx_ref : NX + nx_ref + NU * n] = step.u_ref.ravel()
+        theta[NX + nx_ref + NU * n :] = step.w.ravel()
         base = self._fixed_map @ theta
-        nbx = self._n_box
+        lo, hi, slack_map = self._lo, self._hi, self._slack_map
         if self._slack is None:
             slack = base.copy()
-            slack[:nbx] = np.clip(slack[:nbx], self._lo, self._hi)
+            np.minimum(np.maximum(slack[:nbx], lo), hi, out=slack[:nbx])
             dual = np.zeros(self._n_slack)
         else:
-            slack, dual = self._shift(self._slack), self._shift(self._dual)
-        normals = step.normals
-        offsets = step.offsets_m
-        any_halfspace = bool(np.any(step.collision_active))
+            slack, dual = self._slack[self._shift_idx], self._dual[self._shift_idx]
+        active_rows = np.nonzero(np.isfinite(step.offsets_m).any(axis=1))[0]
+        if active_rows.size:
+            normals = step.normals[active_rows]
+            offsets = step.offsets_m[active_rows]
+            # Slack indices of the active steps' positions.
+            pos_idx = (nbx + 3 * active_rows[:, None] + np.arange(3)).ravel()
         eps_p, eps_d = self.settings.eps_primal, self.settings.eps_dual
         check_every = self.settings.check_every
         alpha = self.settings.alpha
+        rho_vec = self._rho_vec
         prim = dual_res = float("inf")
         success = False
         it = 0
         for it in range(1, max_iter + 1):
-            out = base + self._slack_map @ (slack - dual)
+            out = slack_map @ (slack - dual)
+            out += base
             # Over-relaxation (as in OSQP): mix the new primal with the old slack.
-            relaxed = alpha * out + (1.0 - alpha) * slack
+            relaxed = out if alpha == 1.0 else alpha * out + (1.0 - alpha) * slack
             target = relaxed + dual
-            new_slack = np.empty_like(slack)
-            np.clip(target[:nbx], self._lo, self._hi, out=new_slack[:nbx])
-            if any_halfspace:
+            new_slack = target.copy()
+            np.minimum(np.maximum(target[:nbx], lo), hi, out=new_slack[:nbx])
+            if active_rows.size:
                 # Projection on the intersection of the step's half-spaces (inactive: b = -inf).
-                new_slack[nbx:] = project_on_halfspaces(target[nbx:].reshape(n, 3), normals, offsets).ravel()
-            else:
-                new_slack[nbx:] = target[nbx:]
-            dual += relaxed - new_slack
-            residual = out - new_slack
+                new_slack[pos_idx] = project_on_halfspaces(target[pos_idx].reshape(-1, 3), normals, offsets).ravel()
+            dual += relaxed
+            dual -= new_slack
             if it % check_every == 0:
-                prim = float(np.max(np.abs(residual)))
+                prim = float(np.max(np.abs(out - new_slack)))
                 dual_res = float(np.max(rho_vec * np.abs(new_slack - slack)))
                 slack = new_slack
                 if prim <= eps_p and dual_res <= eps_d:
@@ -287,7 +305,13 @@ class AdmmBackend:
                 slack = new_slack
         self._slack, self._dual = slack, dual
         u_n = slack[: NU * n].reshape(n, NU).copy()
-        x_pred = p.rollout(step, u_n)
+        pred_in = self._pred_in
+        pred_in[:NX] = step.x0
+        pred_in[NX : NX + nx_ref] = step.w.ravel()
+        pred_in[NX + nx_ref :] = slack[: NU * n]
+        x_pred = np.empty((n + 1, NX))
+        x_pred[0] = step.x0
+        x_pred[1:] = (self._pred_map @ pred_in).reshape(n, NX)
         return QpResult(
             success=success,
             status="solved" if success else "max_iter_reached",
