@@ -244,6 +244,38 @@ class AdmmBackend:
         split = int(offsets[4])
         return np.ascontiguousarray(out[:, :split]), np.ascontiguousarray(out[:, split:])
 
+    def _position_projection(self, step: StepData, active_rows: np.ndarray):
+        """The slack step on the positions of the steps ``active_rows`` (None if there are none):
+        a function (target, new_slack) writing the projection of target's positions into new_slack.
+
+        Elsewhere the half-spaces are inactive and the projection is the identity. For one
+        neighbour the closed form of :func:`project_on_halfspaces` is applied with the step's
+        normals stacked block-diagonally, so an iteration costs one product instead of a call.
+        """
+        if not active_rows.size:
+            return None
+        pos_idx = (self._n_box + 3 * active_rows[:, None] + np.arange(3)).ravel()
+        normals = step.normals[active_rows]
+        offsets = step.offsets_m[active_rows]
+        if normals.shape[1] != 1:
+            def project_general(target: np.ndarray, new_slack: np.ndarray) -> None:
+                new_slack[pos_idx] = project_on_halfspaces(target[pos_idx].reshape(-1, 3), normals, offsets).ravel()
+
+            return project_general
+        m = active_rows.size
+        unit = normals[:, 0]
+        block = np.zeros((m, 3 * m))
+        block[np.arange(m)[:, None], 3 * np.arange(m)[:, None] + np.arange(3)] = unit
+        offset = offsets[:, 0]
+
+        def project_one(target: np.ndarray, new_slack: np.ndarray) -> None:
+            points = target[pos_idx]
+            violation = offset - block @ points
+            np.maximum(violation, 0.0, out=violation)
+            new_slack[pos_idx] = points + (violation[:, None] * unit).ravel()
+
+        return project_one
+
     def solve(self, step: StepData, max_iter: int | None = None) -> QpResult:
         """Run ADMM for one step's data, warm-started from the previous solution shifted by one step.
 
@@ -269,11 +301,7 @@ class AdmmBackend:
         else:
             slack, dual = self._slack[self._shift_idx], self._dual[self._shift_idx]
         active_rows = np.nonzero(np.isfinite(step.offsets_m).any(axis=1))[0]
-        if active_rows.size:
-            normals = step.normals[active_rows]
-            offsets = step.offsets_m[active_rows]
-            # Slack indices of the active steps' positions.
-            pos_idx = (nbx + 3 * active_rows[:, None] + np.arange(3)).ravel()
+        project = self._position_projection(step, active_rows)
         eps_p, eps_d = self.settings.eps_primal, self.settings.eps_dual
         check_every = self.settings.check_every
         alpha = self.settings.alpha
@@ -288,15 +316,15 @@ class AdmmBackend:
             relaxed = out if alpha == 1.0 else alpha * out + (1.0 - alpha) * slack
             target = relaxed + dual
             new_slack = target.copy()
-            np.minimum(np.maximum(target[:nbx], lo), hi, out=new_slack[:nbx])
-            if active_rows.size:
-                # Projection on the intersection of the step's half-spaces (inactive: b = -inf).
-                new_slack[pos_idx] = project_on_halfspaces(target[pos_idx].reshape(-1, 3), normals, offsets).ravel()
+            np.maximum(target[:nbx], lo, out=new_slack[:nbx])
+            np.minimum(new_slack[:nbx], hi, out=new_slack[:nbx])
+            if project is not None:
+                project(target, new_slack)
             dual += relaxed
             dual -= new_slack
             if it % check_every == 0:
-                prim = float(np.max(np.abs(out - new_slack)))
-                dual_res = float(np.max(rho_vec * np.abs(new_slack - slack)))
+                prim = float(np.abs(out - new_slack).max())
+                dual_res = float((rho_vec * np.abs(new_slack - slack)).max())
                 slack = new_slack
                 if prim <= eps_p and dual_res <= eps_d:
                     success = True

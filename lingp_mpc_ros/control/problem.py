@@ -46,14 +46,14 @@ def checked_step_inputs(x, neighbour_positions, horizon: int) -> tuple[np.ndarra
     neighbour (returned as None).
     """
     x0 = np.asarray(x, dtype=float)
-    if x0.shape != (NX,) or not np.all(np.isfinite(x0)):
+    if x0.shape != (NX,) or not np.isfinite(x0).all():
         raise DataError(f"x: expected a finite array of shape ({NX},), got shape {x0.shape}")
     if neighbour_positions is None:
         return x0, None
     nb = np.asarray(neighbour_positions, dtype=float)
     if nb.ndim == 2:
         nb = nb[None]
-    if nb.ndim != 3 or nb.shape[1:] != (horizon + 1, 3) or not np.all(np.isfinite(nb)):
+    if nb.ndim != 3 or nb.shape[1:] != (horizon + 1, 3) or not np.isfinite(nb).all():
         raise DataError(f"neighbour_positions: expected a finite array of shape (K, {horizon + 1}, 3) "
                         f"(or ({horizon + 1}, 3) for one neighbour), got {np.shape(neighbour_positions)}")
     return x0, nb
@@ -175,6 +175,7 @@ class MpcProblem:
         qbar[-NX:, -NX:] = self.q_terminal
         self.qbar = qbar
         self.rbar_diag = np.tile(self.r_diag, n)
+        self._q_stage = np.tile(self.q_diag, n - 1)
 
     # ------------------------------------------------------------------ per-step data
     def free_response(self, step: StepData) -> np.ndarray:
@@ -189,9 +190,9 @@ class MpcProblem:
     def objective(self, step: StepData, x_pred: np.ndarray, u_n: np.ndarray) -> float:
         """Cost of a predicted trajectory (x_0..x_N (N+1, 12), u (N, 4)), with the 1/2 scaling."""
         ex = x_pred[1:] - step.x_ref[1:]
-        stage = np.sum(ex[:-1] ** 2 * self.q_diag) + ex[-1] @ self.q_terminal @ ex[-1]
-        eu = u_n - step.u_ref
-        return 0.5 * float(stage + np.sum(eu**2 * self.r_diag))
+        e_stage, e_end = ex[:-1].ravel(), ex[-1]
+        eu = (u_n - step.u_ref).ravel()
+        return 0.5 * float(e_stage @ (self._q_stage * e_stage) + e_end @ self.q_terminal @ e_end + eu @ (self.rbar_diag * eu))
 
     def disturbance_terms(
         self,
@@ -220,11 +221,12 @@ class MpcProblem:
         if checked is None:
             return np.zeros((n, NX))
         d_mat, c_vec = checked
-        force = np.broadcast_to(c_vec, (n, 3))
-        if nb is not None and nb.shape[0] > 0:
-            # d_jk = nb_jk - (p_0 + r_k - r_0): the drone moving along its plan from where it is.
-            d = nb[:, :n] - (x0[0:3] + x_ref[:n, 0:3] - x_ref[0, 0:3])
-            force = force + np.einsum("jkc,jrc->kr", d, d_mat)
+        if nb is None or nb.shape[0] == 0:
+            return np.tile(self.g @ c_vec, (n, 1))
+        # d_jk = nb_jk - (p_0 + r_k - r_0): the drone moving along its plan from where it is.
+        d = nb[:, :n] - (x0[0:3] + x_ref[:n, 0:3] - x_ref[0, 0:3])
+        force = np.einsum("jkc,jrc->kr", d, d_mat)
+        force += c_vec
         return force @ self.g.T
 
     def halfspaces(
@@ -265,6 +267,7 @@ class MpcProblem:
             rel[degenerate] = np.array([0.0, 0.0, 1.0])
             dist[degenerate] = 1.0
         unit = rel / dist[..., None]
-        normals = np.where(active[..., None], unit, 0.0)
-        offsets = np.where(active, cons.min_separation_m + np.einsum("nki,nki->nk", unit, nb), -np.inf)
+        normals = unit * active[..., None]
+        offsets = cons.min_separation_m + np.einsum("nki,nki->nk", unit, nb)
+        offsets[~active] = -np.inf
         return normals, offsets

@@ -30,7 +30,7 @@ def reference_states(reference: np.ndarray, horizon: int, gravity_mps2: float) -
     ref = np.asarray(reference, dtype=float)
     if ref.ndim != 2 or ref.shape[0] != horizon + 1 or ref.shape[1] not in (6, 9, 12):
         raise DataError(f"reference: expected shape ({horizon + 1}, 6 | 9 | 12), got {ref.shape}")
-    if not np.all(np.isfinite(ref)):
+    if not np.isfinite(ref).all():
         raise DataError("reference: contains non-finite values")
     u_ref = np.zeros((horizon, NU))
     if ref.shape[1] == NX:
