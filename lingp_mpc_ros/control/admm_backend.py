@@ -33,6 +33,7 @@ from __future__ import annotations
 import functools
 import itertools
 import time
+from collections.abc import Callable
 
 import numpy as np
 
@@ -244,7 +245,9 @@ class AdmmBackend:
         split = int(offsets[4])
         return np.ascontiguousarray(out[:, :split]), np.ascontiguousarray(out[:, split:])
 
-    def _position_projection(self, step: StepData, active_rows: np.ndarray):
+    def _position_projection(
+        self, step: StepData, active_rows: np.ndarray
+    ) -> Callable[[np.ndarray, np.ndarray], None] | None:
         """The slack step on the positions of the steps ``active_rows`` (None if there are none):
         a function (target, new_slack) writing the projection of target's positions into new_slack.
 
