@@ -39,6 +39,15 @@
           width_slope: 0.05027
           reference_vehicle: cf21_stock  # type of the upper drone in the calibration flight (cf50/cf51):
                                          # its mass is the reference_mass_kg of s_ij = m_j / m_ref
+          pair_gains:               # s_ij of the vehicle-type pairs the mixed real flights calibrate
+                                   # (tools/calibrate_downwash.py --pairs, on dc19 large_small_02 and dc20
+                                   # ssl_04 with the two- and three-small-drone flights; support 1991 and
+                                   # 415 rows in the jet). The stock pair is the shape's own fit (s = 1;
+                                   # the joint fit gives 0.97). Pairs not listed (the simulator's cf2x, two
+                                   # Parrot frames: no real flight) assume s_ij = m_j / m_ref.
+            receivers: [cf21_parrot, cf21_stock]
+            sources: [cf21_stock, cf21_parrot]
+            gains: [1.557, 1.376]
       ground_effect:
         enabled: true
         coeff: 11.37

@@ -137,6 +137,9 @@ class RealisticDownwashParams:
 
     ``reference_mass_kg`` is the mass of the upper drone in the calibration flight; the file
     names its vehicle type instead (``reference_vehicle``), whose mass the loader fills in.
+    ``pair_gains``: (receiver type, source type, s_ij) for the vehicle-type pairs real flights
+    calibrate (the file's parallel lists receivers, sources, gains); every other pair has
+    s_ij = m_j / reference_mass_kg.
     """
 
     amplitude_n: float = 0.2058
@@ -145,6 +148,15 @@ class RealisticDownwashParams:
     width_0_m: float = 0.03172
     width_slope: float = 0.05027
     reference_mass_kg: float = 0.032  # the cf21_stock mass of params/vehicles.yaml (test_params_defaults)
+    pair_gains: tuple[tuple[str, str, float], ...] = (("cf21_parrot", "cf21_stock", 1.557),
+                                                      ("cf21_stock", "cf21_parrot", 1.376))
+
+    def gain(self, receiver_type: str, source_type: str, source_mass_kg: float) -> float:
+        """s_ij of a drone of ``receiver_type`` under one of ``source_type`` of ``source_mass_kg`` (kg)."""
+        for receiver, source, value in self.pair_gains:
+            if (receiver, source) == (receiver_type, source_type):
+                return value
+        return source_mass_kg / self.reference_mass_kg
 
 
 @dataclass(frozen=True)
@@ -400,6 +412,32 @@ def _fill_reference_mass(values: dict[str, Any], registry: VehicleRegistry) -> N
     realistic.setdefault("reference_mass_kg", registry.types[name].mass_kg)
 
 
+def _pair_gains(values: dict[str, Any], registry: VehicleRegistry) -> None:
+    """Turn ``effects.downwash.realistic.pair_gains`` {receivers, sources, gains} (parallel lists, a
+    ROS-parameter layout) into (receiver, source, gain) triples, each type checked against the registry."""
+    realistic = ((values.get("effects") or {}).get("downwash") or {}).get("realistic")
+    if not isinstance(realistic, dict) or not isinstance(realistic.get("pair_gains"), Mapping):
+        return
+    where = "effects.downwash.realistic.pair_gains"
+    block = realistic.pop("pair_gains")
+    lists = {k: list(block.get(k) or []) for k in ("receivers", "sources", "gains")}
+    if len({len(v) for v in lists.values()}) != 1:
+        raise SimConfigError(f"{where}: receivers, sources and gains have lengths "
+                             f"{[len(v) for v in lists.values()]}; expected one entry each per pair")
+    triples = []
+    for receiver, source, gain in zip(lists["receivers"], lists["sources"], lists["gains"]):
+        for role, name in (("receivers", receiver), ("sources", source)):
+            if name not in registry.types:
+                raise SimConfigError(f"{where}: {role} has {name!r}; expected a vehicle type of {registry.source}: "
+                                     f"one of {sorted(registry.types)}")
+        if not (isinstance(gain, (int, float)) and gain >= 0):
+            raise SimConfigError(f"{where}: gain {gain!r} for {receiver} under {source}; expected a number >= 0")
+        triples.append((str(receiver), str(source), float(gain)))
+    if len({(r, s) for r, s, _ in triples}) != len(triples):
+        raise SimConfigError(f"{where}: a (receiver, source) pair is listed twice: {[(r, s) for r, s, _ in triples]}")
+    realistic["pair_gains"] = tuple(triples)
+
+
 def config_from_mapping(values: Mapping[str, Any], where: str = "sim config",
                         registry: VehicleRegistry | None = None) -> SimConfig:
     """Build and validate a :class:`SimConfig` from a ``ros__parameters`` mapping.
@@ -413,6 +451,7 @@ def config_from_mapping(values: Mapping[str, Any], where: str = "sim config",
     registry = registry or load_vehicles()
     values["drones"] = _build_drones(registry, values.get("drones"))
     _fill_reference_mass(values, registry)
+    _pair_gains(values, registry)
     config = build_nested_dataclass(SimConfig, values, where, error=SimConfigError)
     config.validate()
     return config

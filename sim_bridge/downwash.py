@@ -30,11 +30,16 @@ Two presets (``effects.downwash.preset``):
         w = width_0 + width_slope d_z
 
     The rise term makes the force vanish smoothly for drones side by side (no singularity).
-    s_ij = m_j / reference_mass scales with the upper drone's weight (the wake's momentum
-    flux is its thrust), so a 67 g drone above a 32 g one pushes about twice as hard.
+    s_ij is the gain of the pair's vehicle types where real flights calibrate it
+    (``pair_gains`` in params/sim.yaml, ``tools/calibrate_downwash.py --pairs``): a 67 g
+    Parrot-frame drone pushes a 32 g one 1.4x as hard as another 32 g one does, and is pushed
+    1.6x as hard by it (its bigger rotors catch more of the jet). Other pairs assume
+    s_ij = m_j / reference_mass (the wake's momentum flux is the upper drone's thrust).
 """
 
 from __future__ import annotations
+
+from typing import Sequence
 
 import numpy as np
 
@@ -56,14 +61,14 @@ def paper_force_z_n(dz_m: np.ndarray, dxy_m: np.ndarray, prop_radius_m: np.ndarr
     return np.where((dz > 0.0) & (dxy < params.max_lateral_m), force, 0.0)
 
 
-def realistic_force_z_n(dz_m: np.ndarray, dxy_m: np.ndarray, mass_ratio: np.ndarray | float,
+def realistic_force_z_n(dz_m: np.ndarray, dxy_m: np.ndarray, gain: np.ndarray | float,
                         params: RealisticDownwashParams) -> np.ndarray:
-    """``realistic`` preset f_z (N); ``mass_ratio`` = upper drone mass / reference mass. Zero for dz <= 0."""
+    """``realistic`` preset f_z (N); ``gain`` = the pair's s_ij. Zero for dz <= 0."""
     dxy = np.asarray(dxy_m, dtype=float)
-    return realistic_force_from_sq(np.asarray(dz_m, dtype=float), dxy * dxy, mass_ratio, params)
+    return realistic_force_from_sq(np.asarray(dz_m, dtype=float), dxy * dxy, gain, params)
 
 
-def realistic_force_from_sq(dz_m: np.ndarray, dxy_sq_m2: np.ndarray, mass_ratio: np.ndarray | float,
+def realistic_force_from_sq(dz_m: np.ndarray, dxy_sq_m2: np.ndarray, gain: np.ndarray | float,
                             params: RealisticDownwashParams) -> np.ndarray:
     """The ``realistic`` preset's formula, the only place it is written (the simulator, the
     calibration tool and :func:`realistic_force_z_n` all call it): f_z (N) from the vertical
@@ -74,7 +79,7 @@ def realistic_force_from_sq(dz_m: np.ndarray, dxy_sq_m2: np.ndarray, mass_ratio:
     dzp = np.maximum(dz_m, 0.0)
     width = params.width_0_m + params.width_slope * dzp
     envelope = np.exp(-dzp / params.decay_m - 0.5 * dxy_sq_m2 / (width * width))
-    return (params.amplitude_n * mass_ratio) * np.expm1(-dzp / params.rise_m) * envelope
+    return (params.amplitude_n * gain) * np.expm1(-dzp / params.rise_m) * envelope
 
 
 class DownwashModel:
@@ -86,13 +91,20 @@ class DownwashModel:
         The ``effects.downwash`` block.
     prop_radius_m, mass_kg
         Per-drone propeller radius (m) and mass (kg), shape (N,).
+    vehicle_types
+        Per-drone vehicle type (params/vehicles.yaml), for the realistic preset's pair gains;
+        None = no type known (every pair s_ij = m_j / reference mass).
     """
 
-    def __init__(self, params: DownwashParams, prop_radius_m: np.ndarray, mass_kg: np.ndarray) -> None:
+    def __init__(self, params: DownwashParams, prop_radius_m: np.ndarray, mass_kg: np.ndarray,
+                 vehicle_types: Sequence[str] | None = None) -> None:
         self.params = params
         # Column j is the neighbour (source) drone; precomputed once per reset.
         self._prop_radius_j = np.asarray(prop_radius_m, dtype=float)[None, :]
-        self._mass_ratio_j = np.asarray(mass_kg, dtype=float)[None, :] / params.realistic.reference_mass_kg
+        mass = np.asarray(mass_kg, dtype=float)
+        types = [""] * mass.size if vehicle_types is None else list(vehicle_types)
+        # s_ij, receiver i (row) under source j (column)
+        self._gain_ij = np.array([[params.realistic.gain(ti, tj, mj) for tj, mj in zip(types, mass)] for ti in types])
         self._paper = params.preset == "paper"
 
     def pair_forces_z_n(self, positions_m: np.ndarray) -> np.ndarray:
@@ -104,7 +116,7 @@ class DownwashModel:
         dxy_sq = sq[..., 0] + sq[..., 1]
         if self._paper:
             return paper_force_z_n(dz, np.sqrt(dxy_sq), self._prop_radius_j, self.params.paper)
-        return realistic_force_from_sq(dz, dxy_sq, self._mass_ratio_j, self.params.realistic)
+        return realistic_force_from_sq(dz, dxy_sq, self._gain_ij, self.params.realistic)
 
     def forces_z_n(self, positions_m: np.ndarray) -> np.ndarray:
         """Total downwash f_z (N) on every drone, shape (N,), from world positions (N, 3) (m)."""

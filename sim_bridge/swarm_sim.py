@@ -257,7 +257,8 @@ class SwarmSim:
         self._kf_true = self._kf_nominal * thrust_factor(0.0, self._thrust_scale, ts)
         # A single drone has no pairs: skip the model rather than evaluate a 1x1 zero.
         use_downwash = eff.downwash.enabled and self._n > 1
-        self._downwash = DownwashModel(eff.downwash, self._prop_radius, self._mass_true) if use_downwash else None
+        self._downwash = (DownwashModel(eff.downwash, self._prop_radius, self._mass_true,
+                                       [spec.vehicle_type for spec in cfg.drones]) if use_downwash else None)
         self._wind = np.asarray(eff.wind.velocity_mps, dtype=float) if eff.wind.enabled else np.zeros(3)
 
         c = self._client

@@ -17,10 +17,17 @@ count-weighted squared error between the model and the median residual in bins o
 
 Usage::
 
-    .venv/bin/python tools/calibrate_downwash.py [--data-dir ../shared/data/real/neural-swarm]
+    .venv/bin/python tools/calibrate_downwash.py [--data-dir ../shared/data/real/neural-swarm] [--pairs]
 
 Prints the fitted parameters as a YAML block for ``effects.downwash.realistic`` and the
 region medians (data vs fitted model).
+
+``--pairs``: with the jet's shape as params/sim.yaml has it, fit one gain s per ordered
+vehicle-type pair (receiver, source) on the two-, three-drone and mixed flights (PAIR_FLIGHTS):
+f_z of drone i = sum over neighbours j of s_(type i, type j) * jet(d_ij) + b_(flight, i), a
+robust (soft-L1, 2 g) least-squares fit on every row (the offsets b absorb each drone's
+thrust-model bias). Prints the ``pair_gains`` block and each pair's support (rows where that
+pair's jet is above 0.5 g).
 """
 
 from __future__ import annotations
@@ -45,6 +52,12 @@ DRONES = ("cf50", "cf51")
 DZ_EDGES_M = np.array([0.0, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.6, 0.8])
 DXY_EDGES_M = np.array([0.0, 0.025, 0.05, 0.075, 0.1, 0.125, 0.15, 0.2, 0.3])
 MIN_COUNT = 20
+#: --pairs: every shared Neural-Swarm flight with drones in each other's jet (file stem, drones).
+PAIR_FLIGHTS = (("dc19_random_walk_small_small_{}_04", ("cf50", "cf51")),
+                ("dc20_random_walk_sss_00_{}", ("cf50", "cf51", "cf52")),
+                ("dc19_random_walk_large_small_02_{}", ("cf102", "cf50")),
+                ("dc20_random_walk_ssl_04_{}", ("cf50", "cf52", "cf101")))
+SUPPORT_N = 0.5 * 9.80665e-3
 
 
 def load_pair_samples(data_dir: Path) -> tuple[np.ndarray, np.ndarray]:
@@ -106,13 +119,49 @@ def fit(d_m: np.ndarray, f_z_n: np.ndarray, reference_mass_kg: float) -> tuple[R
     return params, offset
 
 
+def fit_pair_gains(data_dir: Path, params: RealisticDownwashParams) -> dict[tuple[str, str], tuple[float, int]]:
+    """(receiver type, source type) -> (gain s, support rows) on PAIR_FLIGHTS (see the module docstring)."""
+    blocks = []  # per flight: (self types, neighbour types, jet per slot (N), f_z (N), self names)
+    for stem, drones in PAIR_FLIGHTS:
+        samples = interaction_samples([load_flight(data_dir / f"{stem.format(d)}.csv")[0] for d in drones])
+        d = np.nan_to_num(samples.d_m)
+        jet = np.where(samples.mask, realistic_force_z_n(d[..., 2], np.hypot(d[..., 0], d[..., 1]), 1.0, params), 0.0)
+        blocks.append((samples.self_type, samples.neighbour_type, jet, samples.f_a_n[:, 2], samples.self_name))
+    pairs = sorted({(r, s) for selves, nbs, jet, _, _ in blocks for r, row_nb, row_jet in zip(selves, nbs, jet)
+                    for s, j in zip(row_nb, row_jet) if s and abs(j) > SUPPORT_N})
+    offsets = [(k, name) for k, (_, _, _, _, names) in enumerate(blocks) for name in sorted(set(names))]
+    design, target = [], []
+    for k, (selves, nbs, jet, f_z, names) in enumerate(blocks):
+        per_pair = [np.sum(np.where((selves[:, None] == r) & (nbs == s), jet, 0.0), axis=1) for r, s in pairs]
+        per_offset = [((names == name) & (kk == k)).astype(float) for kk, name in offsets]
+        design.append(np.column_stack(per_pair + per_offset))
+        target.append(f_z)
+    a, y = np.vstack(design), np.concatenate(target)
+    theta0 = np.r_[np.ones(len(pairs)), np.zeros(len(offsets))]
+    sol = least_squares(lambda th: (a @ th - y) / GRAM_N, theta0, loss="soft_l1", f_scale=2.0)
+    return {pair: (float(sol.x[i]), int(np.sum(np.abs(a[:, i]) > SUPPORT_N))) for i, pair in enumerate(pairs)}
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data-dir", type=Path, default=DEFAULT_DATA)
+    parser.add_argument("--pairs", action="store_true", help="fit the per-vehicle-type-pair gains (pair_gains)")
     args = parser.parse_args(argv)
     if not args.data_dir.is_dir():
         print(f"calibrate_downwash: data directory {args.data_dir} does not exist", file=sys.stderr)
         return 2
+    if args.pairs:
+        from sim_bridge.config import load_sim_config
+
+        gains = fit_pair_gains(args.data_dir, load_sim_config().effects.downwash.realistic)
+        print("# support: rows where the pair's jet is above 0.5 g")
+        for (receiver, source), (gain, support) in gains.items():
+            print(f"#   {receiver} under {source}: s = {gain:.3f} ({support} rows)")
+        print("pair_gains:")
+        for key, index in (("receivers", 0), ("sources", 1)):
+            print(f"  {key}: [{', '.join(pair[index] for pair in gains)}]")
+        print(f"  gains: [{', '.join(f'{g:.3f}' for g, _ in gains.values())}]")
+        return 0
     d, fz = load_pair_samples(args.data_dir)
     vehicle = reference_vehicle()
     params, offset = fit(d, fz, load_vehicles().vehicle(vehicle).mass_kg)

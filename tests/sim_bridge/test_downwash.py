@@ -25,13 +25,23 @@ def realistic_constants() -> dict:
     return c
 
 
-def realistic_formula(dz, dxy, upper_mass_kg, c):
-    """The documented preset, written out: -A (m_j / m_ref) (1 - e^(-dz/rise)) e^(-dz/decay) e^(-dxy^2 / 2 w^2),
-    w = w0 + s dz, for dz > 0 (the neighbour above), 0 otherwise."""
+def yaml_gain(receiver_type, source_type, source_mass_kg, c):
+    """s_ij as params/sim.yaml states it: the pair_gains entry of the two types, else m_j / m_ref."""
+    block = c.get("pair_gains") or {}
+    for r, s, g in zip(block.get("receivers", []), block.get("sources", []), block.get("gains", [])):
+        if (r, s) == (receiver_type, source_type):
+            return g
+    return source_mass_kg / c["reference_mass_kg"]
+
+
+def realistic_formula(dz, dxy, upper_mass_kg, c, gain=None):
+    """The documented preset, written out: -A s (1 - e^(-dz/rise)) e^(-dz/decay) e^(-dxy^2 / 2 w^2),
+    w = w0 + s dz, for dz > 0 (the neighbour above), 0 otherwise; s = ``gain``, or m_j / m_ref."""
     if dz <= 0:
         return 0.0
+    s = upper_mass_kg / c["reference_mass_kg"] if gain is None else gain
     w = c["width_0_m"] + c["width_slope"] * dz
-    return (-c["amplitude_n"] * upper_mass_kg / c["reference_mass_kg"] * (1.0 - math.exp(-dz / c["rise_m"]))
+    return (-c["amplitude_n"] * s * (1.0 - math.exp(-dz / c["rise_m"]))
             * math.exp(-dz / c["decay_m"]) * math.exp(-0.5 * (dxy / w) ** 2))
 
 
@@ -130,7 +140,8 @@ def test_downwash_sums_over_all_drones_above_and_is_permutation_invariant():
 
 
 def test_heavier_upper_drone_pushes_harder():
-    # 67 g drone above a 32 g one: the realistic preset scales with the upper drone's mass.
+    # 67 g drone above a 32 g one, no vehicle types known (no calibrated pair): the realistic preset
+    # scales with the upper drone's mass.
     masses = np.array([0.032, 0.067])
     model = DownwashModel(DownwashParams(preset="realistic"), np.full(2, R_PROP), masses)
     ref = DownwashModel(DownwashParams(preset="realistic"), np.full(2, R_PROP), np.full(2, 0.032))
@@ -145,14 +156,48 @@ def test_sim_reports_true_interaction_force(sim_factory):
     sim.reset(Scenario(hover_start=True), seed=0)
     cmds = {d.name: np.full(4, d.params.hover_rotor_speed_radps ** 2) for d in sim.config.drones}
     result = sim.step(cmds)
-    # Truth: the written-out formula at the start positions, the upper drone's mass from its model.
+    # Truth: the written-out formula at the start positions, with the file's gain of a stock drone
+    # under a Parrot frame.
     c = realistic_constants()
     masses = [d.params.mass_kg for d in sim.config.drones]
-    expected = np.array([realistic_formula(0.4, 0.03, masses[1], c), 0.0])
+    gain = yaml_gain("cf21_stock", "cf21_parrot", masses[1], c)
+    assert gain != pytest.approx(masses[1] / c["reference_mass_kg"], rel=0.05)  # the pair is calibrated
+    expected = np.array([realistic_formula(0.4, 0.03, masses[1], c, gain), 0.0])
     # Positions move by < 1e-4 m during the period; the force is averaged over it.
     np.testing.assert_allclose(result.interaction_force_n[:, 2], expected, rtol=1e-3)
     np.testing.assert_allclose(result.interaction_force_n[:, :2], 0.0)
-    assert result.interaction_force_n[0, 2] < -0.05  # about -9 g * 67/32
+    assert result.interaction_force_n[0, 2] < -0.05  # about -8 g * 1.4
     # Newton: the lower drone's vertical acceleration is the downwash over its mass.
     m = sim.config.drones[0].params.mass_kg
     assert result.states.velocity_mps[0, 2] == pytest.approx(expected[0] / m * result.t_s, rel=2e-3)
+
+
+def test_pair_gains_apply_to_their_vehicle_types_and_the_mass_ratio_to_the_rest():
+    # A stack cf2x (bottom), cf21_stock, cf21_parrot, cf21_stock (top), slightly offset laterally:
+    # every ordered pair against the written-out formula with the file's gain (or m_j / m_ref).
+    config = load_sim_config()
+    c = realistic_constants()
+    types = ["cf2x", "cf21_stock", "cf21_parrot", "cf21_stock"]
+    masses = np.array([vehicles_yaml()["types"][t].get("mass_kg", 0.032) for t in types])
+    model = DownwashModel(config.effects.downwash, np.full(4, R_PROP), masses, types)
+    pos = np.array([[0.0, 0.0, 0.0], [0.02, 0.0, 0.25], [0.0, 0.03, 0.5], [-0.01, 0.0, 0.8]])
+    pair = model.pair_forces_z_n(pos)
+    for i in range(4):
+        for j in range(4):
+            d = pos[j] - pos[i]
+            want = 0.0 if i == j else realistic_formula(d[2], math.hypot(d[0], d[1]), masses[j], c,
+                                                        yaml_gain(types[i], types[j], masses[j], c))
+            assert pair[i, j] == pytest.approx(want, rel=1e-12, abs=1e-15), (types[i], types[j])
+
+
+@pytest.mark.parametrize("block, match", [
+    ({"receivers": ["cf21_stock"], "sources": [], "gains": [1.0]}, "lengths"),
+    ({"receivers": ["cf21_tiny"], "sources": ["cf21_stock"], "gains": [1.0]}, "receivers has 'cf21_tiny'"),
+    ({"receivers": ["cf21_stock"], "sources": ["cf21_stock"], "gains": [-1.0]}, "gain -1.0"),
+    ({"receivers": ["cf2x", "cf2x"], "sources": ["cf2x", "cf2x"], "gains": [1.0, 2.0]}, "listed twice"),
+])
+def test_bad_pair_gain_blocks_are_rejected_by_name(block, match):
+    from sim_bridge.errors import SimConfigError
+
+    with pytest.raises(SimConfigError, match=f"pair_gains.*{match}"):
+        load_sim_config(overrides={"effects": {"downwash": {"realistic": {"pair_gains": block}}}})

@@ -48,3 +48,31 @@ def test_realistic_preset_reproduces_real_binned_medians(real_pair):
     assert sim["elsewhere"].median_g == pytest.approx(data["elsewhere"].median_g, abs=0.1)
     assert abs(bare["elsewhere"].median_g) < 0.1
     assert -10.0 <= sim["below_5cm"].median_g <= -6.0
+
+
+def test_pair_gains_of_the_file_are_what_the_mixed_real_flights_fit(real_data_dir):
+    """params/sim.yaml's pair_gains against tools/calibrate_downwash.py --pairs on the shared flights.
+
+    The file keeps 3 decimals: tolerance 0.01. The fit is the independent part of the chain: a
+    gain typed in wrong (or a formula that drifts from the one the table was fitted with) fails.
+    The data also say the mass ratio does not hold: a Parrot frame pushes a stock drone 1.4x as
+    hard (not 67/32 = 2.1x) and is pushed 1.6x as hard by one (not 1x).
+    """
+    import importlib.util
+
+    from tests.conftest import REPO_ROOT
+
+    spec = importlib.util.spec_from_file_location("calibrate_downwash", REPO_ROOT / "tools" / "calibrate_downwash.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    realistic = load_sim_config().effects.downwash.realistic
+    fitted = tool.fit_pair_gains(real_data_dir / "neural-swarm", realistic)
+    listed = {(r, s): g for r, s, g in realistic.pair_gains}
+    assert set(listed) == {("cf21_stock", "cf21_parrot"), ("cf21_parrot", "cf21_stock")}
+    for pair, gain in listed.items():
+        assert fitted[pair][0] == pytest.approx(gain, abs=0.01), pair
+        assert fitted[pair][1] > 300, pair  # rows in that pair's jet
+    # The same-type pair the shape was fitted on comes out at s = 1 within 5 %.
+    assert fitted[("cf21_stock", "cf21_stock")][0] == pytest.approx(1.0, abs=0.05)
+    assert listed[("cf21_stock", "cf21_parrot")] < 0.8 * 0.067 / 0.032
+    assert listed[("cf21_parrot", "cf21_stock")] > 1.3
