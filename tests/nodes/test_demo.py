@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import os
+import re
+import shutil
 import signal
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
@@ -43,13 +44,21 @@ def _descendants(pid: int) -> list[int]:
 
 
 def test_ctrl_c_stops_the_whole_graph_and_closes_the_bag(tmp_path):
-    env = ros_env(next_domain_id())
-    demo = subprocess.Popen([sys.executable, "-m", "lingp_mpc_ros.cli", "demo", "--out", str(tmp_path)], env=env,
+    # A copy of params/ whose collection sweeps take 20x as long: Ctrl-C lands mid-flight however
+    # late a loaded machine notices that the mission flies (once the 40 s demo ended first).
+    params = tmp_path / "params"
+    shutil.copytree(params_dir(), params)
+    fly_yaml = params / "fly.yaml"
+    fly_yaml.write_text(fly_yaml.read_text().replace("sweep_time_s: 3.0", "sweep_time_s: 60.0", 1))
+    assert "sweep_time_s: 60.0" in fly_yaml.read_text()
+    runs = tmp_path / "runs"
+    env = {**ros_env(next_domain_id()), "LINGP_PARAMS_DIR": str(params)}
+    demo = subprocess.Popen([sys.executable, "-m", "lingp_mpc_ros.cli", "demo", "--out", str(runs)], env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         # Wait until the mission flies (its first phase is logged), then press Ctrl-C.
         def flying() -> bool:
-            logs = list(Path(tmp_path).glob("*/logs/mission.log"))
+            logs = list(runs.glob("*/logs/mission.log"))
             return bool(logs) and "phase 0:collect" in logs[0].read_text(errors="replace")
 
         wait_until(flying, timeout_s=120, what="the mission's first phase", poll_s=0.2)
@@ -57,6 +66,11 @@ def test_ctrl_c_stops_the_whole_graph_and_closes_the_bag(tmp_path):
         # recorder, bridge, estimator, linearizer, 2 controllers, mission; a container of params/layout.yaml hosts several
         n_processes = len(group_into_processes(process_args(swarm_graph("run.mcap"), params_dir()), process_layout()))
         assert len(children) >= n_processes, children
+        assert demo.poll() is None, "the demo ended before the test pressed Ctrl-C"
+        # The graph flies the copy: the logged collection phase ends after its long sweeps (> 5 x 60 s).
+        phase = re.search(r"phase 0:collect with \w+: t = [\d.]+ \.\. ([\d.]+) s",
+                          next(runs.glob("*/logs/mission.log")).read_text(errors="replace"))
+        assert phase and float(phase.group(1)) > 300.0, phase
         demo.send_signal(signal.SIGINT)
         output, _ = demo.communicate(timeout=60)
     finally:
@@ -64,6 +78,6 @@ def test_ctrl_c_stops_the_whole_graph_and_closes_the_bag(tmp_path):
             demo.kill()
     assert demo.returncode == 130, output
     wait_until(lambda: not _children_alive(children), timeout_s=30, what="every node process to exit")
-    bag = next(Path(tmp_path).glob("*/run.mcap"))
+    bag = next(runs.glob("*/run.mcap"))
     info = bag_info(bag)
     assert info.complete and info.message_count > 0, info.problem
