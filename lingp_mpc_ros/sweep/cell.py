@@ -1,0 +1,112 @@
+"""A sweep cell: a JSON-able config, a stable key, and its result cached on disk.
+
+A cell names its function as ``"package.module:function"`` (importable in any worker process)
+with the signature ``fn(config: dict, folder: Path, out_dir: Path) -> dict``: a pure function
+of ``config`` (which carries the seed) that writes its artefacts into ``folder``
+(``<out_dir>/cells/<key>/``) and returns a JSON-able result. The key hashes the function name
+and the config, so a changed config is a new cell and an unchanged one is found again.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import importlib
+import json
+import os
+from pathlib import Path
+from typing import Optional
+
+from lingp_mpc_ros.errors import ParameterError
+
+RESULT_FILE = "result.json"
+
+
+def _canonical(obj) -> str:
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+@dataclasses.dataclass(frozen=True)
+class Cell:
+    """One cell of a sweep.
+
+    Attributes
+    ----------
+    fn
+        ``"package.module:function"``, the cell function.
+    config
+        JSON-able parameters of the cell, seed included.
+    name
+        Readable prefix of the key (progress lines, folder names).
+    """
+
+    fn: str
+    config: dict
+    name: str = "cell"
+
+    def __post_init__(self) -> None:
+        if ":" not in self.fn:
+            raise ParameterError(f"cell fn = {self.fn!r}: expected 'package.module:function'")
+        try:
+            _canonical(self.config)
+        except (TypeError, ValueError) as exc:
+            raise ParameterError(f"cell {self.name!r} config: not JSON-able ({exc}); expected plain "
+                                 "dicts, lists, strings, finite numbers") from exc
+
+    @property
+    def key(self) -> str:
+        """``<name>-<first 12 hex digits of sha256(fn, config)>``: stable across processes and runs."""
+        digest = hashlib.sha256(_canonical({"fn": self.fn, "config": self.config}).encode()).hexdigest()
+        return f"{self.name}-{digest[:12]}"
+
+
+def cell_folder(out_dir: Path, key: str) -> Path:
+    """``<out_dir>/cells/<key>/``: a cell's artefacts and its ``result.json``."""
+    return Path(out_dir) / "cells" / key
+
+
+def cached_result(out_dir: Path, key: str) -> Optional[dict]:
+    """The finished cell's result, or None when it has not finished (no ``result.json``)."""
+    path = cell_folder(out_dir, key) / RESULT_FILE
+    if not path.is_file():
+        return None
+    return json.loads(path.read_text(encoding="utf-8"))
+
+
+def _write_atomically(path: Path, text: str) -> None:
+    # Written last and renamed into place: a cell killed mid-write leaves no result, so it reruns.
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def execute_cell(fn: str, config: dict, key: str, out_dir: str) -> dict:
+    """Run one cell unless its result is on disk; write ``result.json`` last; return the result.
+
+    Runs in the worker process: the cell function is imported there, so every worker makes its
+    own simulator connection.
+    """
+    done = cached_result(Path(out_dir), key)
+    if done is not None:
+        return done
+    module, _, name = fn.partition(":")
+    func = getattr(importlib.import_module(module), name)
+    folder = cell_folder(Path(out_dir), key)
+    folder.mkdir(parents=True, exist_ok=True)
+    result = func(config, folder, Path(out_dir))
+    _write_atomically(folder / RESULT_FILE, json.dumps(result, indent=1, sort_keys=True))
+    return result
+
+
+def params_fingerprint() -> str:
+    """sha256 (16 hex digits) of every ``params/*.yaml`` (:func:`~lingp_mpc_ros.params.params_dir`).
+
+    Cells that load their parameter files themselves carry it in their config, so an edited
+    parameter file makes new cells instead of reusing stale results.
+    """
+    from lingp_mpc_ros.params import params_dir
+
+    digest = hashlib.sha256()
+    for path in sorted(params_dir().glob("*.yaml")):
+        digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()[:16]

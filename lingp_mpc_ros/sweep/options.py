@@ -1,0 +1,56 @@
+"""Where a sweep's cells run: the options and their command-line flags."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from typing import Optional
+
+from lingp_mpc_ros.errors import ParameterError
+
+#: Environment of every Dask worker process: one BLAS thread (our matrices are small and a second
+#: thread only competes with the other workers for the cores).
+WORKER_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepOptions:
+    """Where the cells run.
+
+    Attributes
+    ----------
+    workers
+        1: in this process, no Dask; N > 1: a LocalCluster of N processes, one thread each.
+    scheduler
+        Address of a running Dask scheduler (``tcp://host:8786``); overrides ``workers``.
+    """
+
+    workers: int = 1
+    scheduler: Optional[str] = None
+
+    def __post_init__(self) -> None:
+        if int(self.workers) < 1:
+            raise ParameterError(f"--workers {self.workers}: expected an integer >= 1")
+
+
+def _workers(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"--workers {text!r}: expected an integer >= 1")
+    return value
+
+
+def add_sweep_options(parser: argparse.ArgumentParser) -> None:
+    """``--workers N`` and ``--scheduler ADDRESS`` on a subcommand (read them with :func:`sweep_options`)."""
+    parser.add_argument("--workers", type=_workers, default=1, metavar="N",
+                        help="cells at once: 1 (default) in this process; N > 1 a local Dask cluster of N processes")
+    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                        help="run the cells on this running Dask scheduler (e.g. tcp://host:8786) instead")
+
+
+def sweep_options(args: argparse.Namespace) -> SweepOptions:
+    """The :class:`SweepOptions` of parsed :func:`add_sweep_options` flags."""
+    return SweepOptions(args.workers, args.scheduler)

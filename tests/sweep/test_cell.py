@@ -1,0 +1,44 @@
+"""Sweep cells: stable keys, the on-disk cache, bad configs named."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from lingp_mpc_ros.errors import ParameterError
+from lingp_mpc_ros.sweep import Cell
+from lingp_mpc_ros.sweep.cell import cached_result, cell_folder, execute_cell
+from tests.sweep.synthetic_cells import calls
+
+FN = "tests.sweep.synthetic_cells:square_cell"
+
+
+def test_the_key_depends_on_the_config_not_on_its_order():
+    a = Cell(FN, {"i": 1, "seed": 0}, "sq")
+    assert a.key == Cell(FN, {"seed": 0, "i": 1}, "sq").key
+    assert a.key.startswith("sq-") and len(a.key) == len("sq-") + 12
+    assert a.key != Cell(FN, {"i": 1, "seed": 1}, "sq").key  # a changed seed is another cell
+    assert a.key != Cell(FN.replace("square", "other"), {"i": 1, "seed": 0}, "sq").key
+
+
+def test_bad_cells_are_named():
+    with pytest.raises(ParameterError, match="cell 'sq' config: not JSON-able"):
+        Cell(FN, {"i": object()}, "sq")
+    with pytest.raises(ParameterError, match="cell 'sq' config: not JSON-able"):
+        Cell(FN, {"i": float("nan")}, "sq")
+    with pytest.raises(ParameterError, match="cell fn = 'square_cell'"):
+        Cell("square_cell", {}, "sq")
+
+
+def test_a_finished_cell_is_read_back_not_run_again(tmp_path):
+    cell = Cell(FN, {"i": 3}, "sq")
+    assert cached_result(tmp_path, cell.key) is None
+    first = execute_cell(cell.fn, cell.config, cell.key, str(tmp_path))
+    again = execute_cell(cell.fn, cell.config, cell.key, str(tmp_path))
+    assert first == again == {"i": 3, "square": 9, "pid": first["pid"]}
+    assert calls(tmp_path) == [3]
+    folder = cell_folder(tmp_path, cell.key)
+    assert json.loads((folder / "result.json").read_text()) == first
+    assert (folder / "artefact.txt").read_text() == "3"
+    assert sorted(p.name for p in folder.iterdir()) == ["artefact.txt", "result.json"]  # no temporary left

@@ -1,0 +1,52 @@
+"""Sweep faults: a worker process killed mid-sweep, a Ctrl-C and a resume (synthetic cheap cells)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from lingp_mpc_ros.sweep import Cell, SweepOptions, run_sweep
+from tests.sweep.synthetic_cells import calls
+
+FN = "tests.sweep.synthetic_cells:square_cell"
+
+
+def _grid(n: int, **fault) -> list[Cell]:
+    return [Cell(FN, {"i": i, **(fault if i == 2 else {})}, f"sq{i}") for i in range(n)]
+
+
+def _on_disk(out):
+    return sorted(json.loads(p.read_text())["i"] for p in (out / "cells").glob("*/result.json"))
+
+
+def test_a_killed_worker_loses_and_duplicates_nothing(tmp_path):
+    cells = _grid(6, kill=True)
+    results = run_sweep([cells[:3], cells[3:]], tmp_path, SweepOptions(workers=2))
+    assert (tmp_path / "fault-2").exists()  # cell 2 did kill the worker it first ran on
+    assert sorted(results) == sorted(c.key for c in cells)
+    assert [results[c.key]["square"] for c in cells] == [i * i for i in range(6)]
+    assert _on_disk(tmp_path) == list(range(6))  # every cell exactly once
+    assert calls(tmp_path) == list(range(6))  # and completed exactly once
+    assert not list((tmp_path / "cells").glob("*/.*.tmp"))
+
+
+def test_an_interrupted_sweep_keeps_its_finished_cells_and_resumes(tmp_path):
+    cells = _grid(5, interrupt=True)
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep([cells], tmp_path)
+    assert _on_disk(tmp_path) == [0, 1]  # the cells before the Ctrl-C are kept
+    results = run_sweep([cells], tmp_path)
+    assert [results[c.key]["square"] for c in cells] == [i * i for i in range(5)]
+    assert calls(tmp_path) == list(range(5))  # 0 and 1 were not run again
+    changed = [Cell(FN, {"i": 1, "seed": 7}, "sq1")] + cells[2:]
+    run_sweep([changed], tmp_path)
+    assert calls(tmp_path) == [0, 1, 1, 2, 3, 4]  # a changed config runs only that cell again
+
+
+def test_the_same_cell_twice_in_a_sweep_is_refused(tmp_path):
+    from lingp_mpc_ros.errors import ParameterError
+
+    cell = Cell(FN, {"i": 0}, "sq0")
+    with pytest.raises(ParameterError, match="cells with the same config"):
+        run_sweep([[cell], [cell]], tmp_path)
