@@ -1,6 +1,8 @@
 """``lingp table``: the paper's Table I measured in our simulator, or a swarm table.
 
-Writes ``table1.md``, ``table1.json``, ``tracking.png`` and ``bo_curve.png`` into ``--out``.
+Writes ``table1.md``, ``table1.json``, ``tracking.png`` and ``bo_curve.png`` into ``--out``, and
+every cell's artefacts and result under ``--out/cells/`` (a re-run reuses finished cells;
+``--workers N`` / ``--scheduler ADDRESS`` run the cells on Dask: :mod:`lingp_mpc_ros.sweep`).
 The tracking metric is the RMS of the LOWER drone's z error over the swap (start of the
 exchange to the end of the final hold), mean +- std over seeds; see docs/TABLE1.md.
 
@@ -12,7 +14,6 @@ MPC-FullGP, every drone's RMS z error and the worst drone's), ``table_<scenario>
 
 from __future__ import annotations
 
-import sys
 
 
 def _run(args) -> int:
@@ -21,27 +22,25 @@ def _run(args) -> int:
 
     from lingp_mpc_ros.experiments.table import run_table, write_table
     from lingp_mpc_ros.experiments.table_params import load_table_params
+    from lingp_mpc_ros.sweep import sweep_options
 
     params = load_table_params(args.params) if args.params else load_table_params()
     if args.quick:
         params = params.for_quick()
     preset = args.preset or params.preset
-
-    def progress(msg: str) -> None:
-        print(f"lingp table: {msg}", file=sys.stderr, flush=True)
-
+    options = sweep_options(args)
     if args.scenario is not None:
-        return _run_swarm(args, params.swarm, preset, progress)
+        return _run_swarm(args, params.swarm, preset, options)
     if args.seeds is not None:
         params = dataclasses.replace(params, n_seeds=args.seeds)
-    result = run_table(params, preset, progress=progress)
+    result = run_table(params, preset, Path(args.out), options)
     paths = write_table(result, Path(args.out))
     print(paths["md"].read_text(encoding="utf-8"))
     print("wrote " + ", ".join(str(p) for p in paths.values()))
     return 0
 
 
-def _run_swarm(args, swarm, preset: str, progress) -> int:
+def _run_swarm(args, swarm, preset: str, options) -> int:
     from pathlib import Path
 
     from lingp_mpc_ros.errors import ParameterError
@@ -51,7 +50,7 @@ def _run_swarm(args, swarm, preset: str, progress) -> int:
         raise ParameterError(f"--scenario {args.scenario!r}: expected one of {list(swarm.scenarios)} "
                              "(table.yaml swarm.scenarios)")
     seeds = swarm.n_seeds if args.seeds is None else args.seeds
-    table = run_swarm_table(args.scenario, seeds, swarm.dz_m, preset, Path(args.out), progress=progress)
+    table = run_swarm_table(args.scenario, seeds, swarm.dz_m, preset, Path(args.out), options)
     paths = write_swarm_table(table, Path(args.out))
     print(paths["md"].read_text(encoding="utf-8"))
     print("wrote " + ", ".join(str(p) for p in paths.values()))
@@ -68,6 +67,8 @@ def _positive_int(text: str) -> int:
 
 
 def register(subparsers) -> None:
+    from lingp_mpc_ros.sweep import add_sweep_options
+
     parser = subparsers.add_parser("table", help="measure the paper's Table I (all controllers, dz columns, BO vs random)")
     parser.add_argument("--scenario", default=None, metavar="NAME",
                         help="a swarm table of this scenario (table.yaml swarm.scenarios: swap_sss, swap_sls) "
@@ -77,4 +78,5 @@ def register(subparsers) -> None:
     parser.add_argument("--preset", choices=("paper", "realistic"), default=None, help="simulator downwash preset")
     parser.add_argument("--out", default="results", metavar="DIR", help="output directory (default results/)")
     parser.add_argument("--params", default=None, metavar="TABLE.yaml", help="another table parameter file")
+    add_sweep_options(parser)
     parser.set_defaults(func=_run)

@@ -13,8 +13,9 @@ artefacts into ``<out>/cells/<cell.key>/`` and returns a JSON-able dict. Two kin
   preset, dz) (:attr:`SwarmCell.model_cell`) -> ``trace.npz`` (z and z_ref of every drone).
 
 :func:`swarm_cells` lists the grid with every collect cell before the cells that read its
-model; :func:`merge_swarm_cells` turns the cells' dicts into the table. A distributed runner
-maps :func:`run_swarm_cell` over the collect cells, then over the rest.
+model; :func:`merge_swarm_cells` turns the cells' dicts into the table. :func:`run_swarm_table`
+runs the grid through :mod:`lingp_mpc_ros.sweep` (the collect cells, then the rest; in this
+process or on Dask workers; finished cells are reused).
 
 Tracking metric: per drone, the RMS of z - z_ref over the scenario's metric window (start of
 the exchange to the end of the final hold; true positions at the control rate), m; the worst
@@ -28,13 +29,15 @@ import json
 import time
 import warnings
 from pathlib import Path
-from typing import Callable, Optional
+from typing import Optional
 
 import numpy as np
 
 from lingp_mpc_ros.errors import DataError, ParameterError
 from lingp_mpc_ros.experiments.table import seed_stats
 from lingp_mpc_ros.planning import PlannerParams
+from lingp_mpc_ros.sweep import Cell, SweepOptions, run_sweep
+from lingp_mpc_ros.sweep.cell import execute_cell, params_fingerprint
 
 COLLECT = "collect"
 
@@ -73,10 +76,17 @@ class SwarmCell:
         if self.row != COLLECT and self.row not in _ROW:
             raise ParameterError(f"swarm cell row = {self.row!r}: expected {COLLECT!r} or one of {tuple(_ROW)}")
 
+    def sweep_cell(self) -> Cell:
+        """This cell in the sweep layer: its identity plus the parameter files' fingerprint (the
+        planner is the parameter files' one wherever the cell runs)."""
+        config = {**_identity(self), "params": params_fingerprint()}
+        return Cell(f"{__name__}:swarm_sweep_cell", config,
+                    f"{self.scenario}_dz{self.dz_m:g}_{self.preset}_seed{self.seed}_{self.row}")
+
     @property
     def key(self) -> str:
-        """Folder name of the cell's artefacts, unique in a grid."""
-        return f"{self.scenario}_dz{self.dz_m:g}_{self.preset}_seed{self.seed}_{self.row}"
+        """Folder name of the cell's artefacts: readable identity + hash of the config."""
+        return self.sweep_cell().key
 
     @property
     def model_cell(self) -> Optional["SwarmCell"]:
@@ -149,16 +159,22 @@ def _flown_cell(cell: SwarmCell, folder: Path, out_dir: Path) -> dict:
             "worst_drone": max(by_drone, key=by_drone.get), **res.metrics.to_dict()}
 
 
-def run_swarm_cell(cell: SwarmCell, out_dir: Path) -> dict:
-    """Run one cell, write its artefacts and ``result.json`` into ``<out_dir>/cells/<key>/``, return
-    the result (JSON-able)."""
-    folder = _cell_dir(cell, out_dir)
-    folder.mkdir(parents=True, exist_ok=True)
+def swarm_sweep_cell(config: dict, folder: Path, out_dir: Path) -> dict:
+    """The sweep layer's cell function: one cell's artefacts into ``folder``, its result (JSON-able)."""
+    from lingp_mpc_ros.planning import load_planner_params
+
+    cell = SwarmCell(config["scenario"], config["row"], config["seed"], config["preset"], config["dz_m"],
+                     load_planner_params())
     t0 = time.perf_counter()
     body = _collect_cell(cell, folder) if cell.row == COLLECT else _flown_cell(cell, folder, Path(out_dir))
-    result = {**_identity(cell), "key": cell.key, **body, "cell_wall_time_s": time.perf_counter() - t0}
-    (folder / "result.json").write_text(json.dumps(result, indent=1), encoding="utf-8")
-    return result
+    return {**_identity(cell), "key": cell.key, **body, "cell_wall_time_s": time.perf_counter() - t0}
+
+
+def run_swarm_cell(cell: SwarmCell, out_dir: Path) -> dict:
+    """Run one cell in this process, write its artefacts and ``result.json`` into
+    ``<out_dir>/cells/<key>/``, return the result (JSON-able)."""
+    sc = cell.sweep_cell()
+    return execute_cell(sc.fn, sc.config, sc.key, str(out_dir))
 
 
 def merge_swarm_cells(results: list[dict], min_separation_constraint_m: float) -> dict:
@@ -211,21 +227,23 @@ def merge_swarm_cells(results: list[dict], min_separation_constraint_m: float) -
             "wall_time_s": float(sum(r["cell_wall_time_s"] for r in results))}
 
 
-def run_swarm_table(scenario: str, n_seeds: int, dz_m, preset: str, out_dir: Path, planner: Optional[PlannerParams] = None,
-                    progress: Optional[Callable[[str], None]] = None) -> dict:
-    """Run every cell of the grid in order, in this process, and merge them (see the module docstring)."""
+def _describe(cell: Cell, res: dict) -> str:
+    what = (f"fit on {res['samples']} samples" if res["row"] == COLLECT else
+            f"worst RMS z {res['worst_rms_z_error_m'] * 1e3:.2f} mm ({res['worst_drone']})")
+    return f"{cell.name}: {what}, {res['cell_wall_time_s']:.0f} s"
+
+
+def run_swarm_table(scenario: str, n_seeds: int, dz_m, preset: str, out_dir: Path,
+                    options: SweepOptions = SweepOptions()) -> dict:
+    """Run the grid as a sweep (collect cells, then the flown rows; finished cells are reused) and
+    merge it (see the module docstring)."""
     from lingp_mpc_ros.control import load_mpc_params
     from lingp_mpc_ros.planning import load_planner_params
 
-    progress = progress or (lambda _msg: None)
-    results = []
-    for cell in swarm_cells(scenario, n_seeds, dz_m, preset, planner or load_planner_params()):
-        res = run_swarm_cell(cell, out_dir)
-        results.append(res)
-        what = (f"fit on {res['samples']} samples" if cell.row == COLLECT else
-                f"worst RMS z {res['worst_rms_z_error_m'] * 1e3:.2f} mm ({res['worst_drone']})")
-        progress(f"{cell.key}: {what}, {res['cell_wall_time_s']:.0f} s")
-    return merge_swarm_cells(results, load_mpc_params().constraints.min_separation_m)
+    grid = swarm_cells(scenario, n_seeds, dz_m, preset, load_planner_params())
+    stages = [[c.sweep_cell() for c in grid if c.row == COLLECT], [c.sweep_cell() for c in grid if c.row != COLLECT]]
+    results = run_sweep(stages, out_dir, options, label="lingp table", describe=_describe)
+    return merge_swarm_cells([results[c.key] for c in grid], load_mpc_params().constraints.min_separation_m)
 
 
 def _mm(stats: dict) -> str:

@@ -26,6 +26,11 @@ end of the final hold) of the lower drone's z error z - z_ref, true positions at
 rate, in m; mean +- sample std over seeds. Also recorded: the max |z error| and the mean |z
 error| over the same window. Step time: median wall time of the lower drone's controller
 step over every step of every flight of the row.
+
+The runs and flights are sweep cells (:mod:`.table_cells`, :mod:`lingp_mpc_ros.sweep`): each
+seeded by its own seed, cached under ``<out>/cells/``, run in this process or on Dask workers;
+the numbers do not depend on the worker count (only the timing fields do: ``wall_time_s`` and
+the step times).
 """
 
 from __future__ import annotations
@@ -33,19 +38,14 @@ from __future__ import annotations
 import dataclasses
 import json
 import time
-import warnings
 from pathlib import Path
-from typing import Callable, Optional
+from typing import Optional
 
 import numpy as np
 
-from lingp_mpc_ros.bo import BoParams, BoResult, BoSupervisor, load_bo_params, run_episodes
-from lingp_mpc_ros.experiments.episodes import PassThroughEpisode, SwapEvaluation
-from lingp_mpc_ros.roles.fly_params import FlyParams, load_fly_params
-from lingp_mpc_ros.experiments.plans import swap_plan
-from lingp_mpc_ros.experiments.runner import FlightResult, run_flight
 from lingp_mpc_ros.experiments.table_params import TableParams
-from lingp_mpc_ros.planning import PlannerParams, load_planner_params
+from lingp_mpc_ros.sweep import Cell, SweepOptions, run_sweep
+from lingp_mpc_ros.sweep.cell import cell_folder
 
 
 @dataclasses.dataclass(frozen=True)
@@ -118,7 +118,7 @@ class TableResult:
     step_time_median_s
         Per row: median lower-drone step time over all its flights (s).
     bo_runs
-        ``bo_runs[strategy]`` -> one :class:`BoResult` per seed.
+        ``bo_runs[strategy]`` -> one :class:`BoSummary` per seed.
     nominal_eval_m
         Per seed: the swap's RMS z error at ``eval_dz_m`` before any episode (no model).
     z_traces
@@ -159,70 +159,52 @@ class TableResult:
                 "rows": rows, "bo_curve": bo, "wall_time_s": self.wall_time_s}
 
 
-def _z_window_errors(result: FlightResult, lower: str, window_s: tuple[float, float]) -> np.ndarray:
-    log = result.log
-    i = log.names.index(lower)
-    sel = (log.t_s >= window_s[0] - 1e-9) & (log.t_s <= window_s[1] + 1e-9)
-    return log.position_m[sel, i, 2] - log.reference_m[sel, i, 2]
+@dataclasses.dataclass(frozen=True)
+class BoSummary:
+    """What Table I keeps of one supervisor run (arrays over episodes)."""
+
+    x_stars_m: np.ndarray
+    tracking_costs: np.ndarray
+    eval_costs: np.ndarray
+    n_force_samples: np.ndarray
+    success: bool
+
+    @classmethod
+    def from_cell(cls, result: dict) -> "BoSummary":
+        return cls(np.array(result["x_star_m"]), np.array(result["tracking_cost_m2"]),
+                   np.array(result["eval_rms_z_error_m"]), np.array(result["n_force_samples"]), bool(result["success"]))
 
 
-def _bo_run(strategy: str, seed: int, params: TableParams, bo: BoParams, preset: str, fly: FlyParams,
-            planner: PlannerParams, progress: Callable[[str], None]) -> BoResult:
-    sup = BoSupervisor(dataclasses.replace(bo, strategy=strategy, seed=seed, n_episodes=params.n_episodes))
-    episode = PassThroughEpisode(preset, seed, params.episode, fly, planner)
-    evaluate = SwapEvaluation(preset, seed, params.eval_dz_m, fly, planner)
-    t0 = time.perf_counter()
-    result = run_episodes(sup, episode, evaluate=evaluate)
-    progress(f"seed {seed}: {strategy} {params.n_episodes} episodes in {time.perf_counter() - t0:.0f} s, "
-             f"eval RMS z after the last {result.eval_costs[-1] * 1e3:.2f} mm")
-    return result
+def run_table(params: TableParams, preset: Optional[str] = None, out_dir: Path = Path("results"),
+              options: SweepOptions = SweepOptions()) -> TableResult:
+    """Measure Table I (see the module docstring) as a sweep (:mod:`.table_cells`): the cells'
+    artefacts and cached results go to ``out_dir/cells/``; ``preset`` overrides ``params.preset``."""
+    from lingp_mpc_ros.experiments.table_cells import load_array, table_stages
 
-
-def run_table(params: TableParams, preset: Optional[str] = None, bo: Optional[BoParams] = None,
-              progress: Optional[Callable[[str], None]] = None) -> TableResult:
-    """Measure Table I (see the module docstring); ``preset`` overrides ``params.preset``."""
     preset = preset or params.preset
-    bo = bo or load_bo_params()
-    fly = load_fly_params()
-    planner = load_planner_params()
-    progress = progress or (lambda _msg: None)
     t_start = time.perf_counter()
+    first, second = table_stages(params, preset)
+    results = run_sweep([first, second], out_dir, options, label="lingp table", describe=_describe)
+    bo_runs: dict = {"ucb": [], "random": []}
+    nominal_eval = []
+    for cell in first:
+        bo_runs[cell.config["strategy"]].append(BoSummary.from_cell(results[cell.key]))
     values = {spec.key: {dz: [] for dz in params.dz_m} for spec in ROWS}
     steps = {spec.key: {dz: [] for dz in params.dz_m} for spec in ROWS}
     failures = {spec.key: {dz: 0 for dz in params.dz_m} for spec in ROWS}
-    bo_runs: dict = {"ucb": [], "random": []}
-    nominal_eval = []
     traces: dict = {dz: {} for dz in params.dz_m}
-    with warnings.catch_warnings():
-        # GP optimizer non-convergence is reported per episode (force_fit_success), not as a flood.
-        warnings.simplefilter("ignore", RuntimeWarning)
-        for seed in range(params.n_seeds):
-            nominal_eval.append(SwapEvaluation(preset, seed, params.eval_dz_m, fly, planner)(None))
-            runs = {s: _bo_run(s, seed, params, bo, preset, fly, planner, progress) for s in ("ucb", "random")}
-            for s, r in runs.items():
-                bo_runs[s].append(r)
-            for dz in params.dz_m:
-                plan = swap_plan(planner, dz, fly.lower_drone, fly.upper_drone)
-                i_low = fly.lower_drone
-                for spec in ROWS:
-                    model = runs[spec.model_from].force_model if spec.model_from else None
-                    controller = spec.controller
-                    if model is None and spec.model_from:
-                        controller = "linmpc"  # no GP could be fitted: the row falls back to nominal, and says so
-                        progress(f"seed {seed}: {spec.key} has no force model; flying nominal LinMPC")
-                    res = run_flight(plan, controller, preset, seed, gp_model=model, fly=fly,
-                                     upper_controller=params.upper_controller)
-                    ez = _z_window_errors(res, i_low, plan.metric_window_s)
-                    values[spec.key][dz].append((float(np.sqrt(np.mean(ez**2))), float(np.max(np.abs(ez))),
-                                                 float(np.mean(np.abs(ez)))))
-                    steps[spec.key][dz].append(res.log.step_time_s[:, res.log.names.index(i_low)])
-                    failures[spec.key][dz] += res.metrics.solver_failures
-                    if seed == 0:
-                        j = res.log.names.index(i_low)
-                        traces[dz][spec.key] = (res.log.t_s.copy(), res.log.position_m[:, j, 2].copy(),
-                                                res.log.reference_m[:, j, 2].copy())
-                progress(f"seed {seed}: dz = {dz:g} m: " + ", ".join(
-                    f"{spec.key} {values[spec.key][dz][-1][0] * 1e3:.2f}" for spec in ROWS) + " (RMS z, mm)")
+    for cell in second:
+        res = results[cell.key]
+        if "row" not in res:
+            nominal_eval.append(res["eval_rms_z_error_m"])
+            continue
+        row, dz = res["row"], next(d for d in params.dz_m if float(d) == res["dz_m"])
+        values[row][dz].append((res["rms_z_error_m"], res["max_abs_z_error_m"], res["mean_abs_z_error_m"]))
+        steps[row][dz].append(load_array(out_dir, cell, "step_time_s.npy"))
+        failures[row][dz] += res["solver_failures"]
+        if cell.config["trace"]:
+            trace = np.load(cell_folder(out_dir, cell.key) / "trace.npz")
+            traces[dz][row] = (trace["t_s"], trace["z_m"], trace["z_ref_m"])
     cells = {}
     row_steps = {}
     for spec in ROWS:
@@ -234,6 +216,16 @@ def run_table(params: TableParams, preset: Optional[str] = None, bo: Optional[Bo
         row_steps[spec.key] = float(np.median(np.concatenate([np.concatenate(steps[spec.key][dz]) for dz in params.dz_m])))
     return TableResult(params, preset, cells, row_steps, bo_runs, np.array(nominal_eval), traces,
                        time.perf_counter() - t_start)
+
+
+def _describe(cell: Cell, res: dict) -> str:
+    if "strategy" in res:
+        return (f"seed {res['seed']}: {res['strategy']} {len(res['x_star_m'])} episodes, eval RMS z after the last "
+                f"{res['eval_rms_z_error_m'][-1] * 1e3:.2f} mm")
+    if "row" not in res:
+        return f"seed {res['seed']}: nominal swap {res['eval_rms_z_error_m'] * 1e3:.2f} mm"
+    note = " (no force model: flew nominal LinMPC)" if res["fallback_to_nominal"] else ""
+    return f"seed {res['seed']}: dz = {res['dz_m']:g} m {res['row']} {res['rms_z_error_m'] * 1e3:.2f} mm RMS z{note}"
 
 
 def table_markdown(result: TableResult) -> str:

@@ -59,7 +59,7 @@ def run_sweep(stages: Sequence[Sequence[Cell]], out_dir: Path, options: SweepOpt
     progress
         An existing progress display to advance (default: a new one over all cells).
     """
-    out = str(Path(out_dir))
+    out = str(Path(out_dir).resolve())  # absolute: a worker may run in another folder or on another host
     describe = describe or _describe_default
     cells = [c for stage in stages for c in stage]
     keys = [c.key for c in cells]
