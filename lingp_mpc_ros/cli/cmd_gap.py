@@ -129,12 +129,14 @@ def _benchmark(args) -> int:
     from lingp_mpc_ros.gap.config import load_gap_params
     from lingp_mpc_ros.gap.crossflight import cross_flight_validation
     from lingp_mpc_ros.gap.report import write_json
+    from lingp_mpc_ros.sweep import sweep_options
 
     params = load_gap_params(args.params)
-    summary = run_benchmark(args.cases, args.seed, args.duration, params, args.swap_cases, args.hover_cases)
+    out = Path(args.out)
+    summary = run_benchmark(args.cases, args.seed, args.duration, params, args.swap_cases, args.hover_cases,
+                            out, sweep_options(args))
     if args.real_dir and Path(args.real_dir).is_dir():
         summary["cross_flight_real"] = cross_flight_validation(Path(args.real_dir), params)
-    out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "benchmark.json", summary)
     lines = ["# Gap-diagnosis benchmark", "", f"{args.cases} cases + {args.swap_cases} swap + {args.hover_cases} hover, "
@@ -155,6 +157,8 @@ def _benchmark(args) -> int:
 
 
 def register(subparsers) -> None:
+    from lingp_mpc_ros.sweep import add_sweep_options
+
     parser = subparsers.add_parser("gap", help="sim-to-real gap: where, which effect, how far it shrinks")
     sub = parser.add_subparsers(dest="gap_command", required=True)
     diag = sub.add_parser("diagnose", help="diagnose one flight (all its drones' logs)")
@@ -181,4 +185,5 @@ def register(subparsers) -> None:
     bench.add_argument("--params", default="gap.yaml")
     bench.add_argument("--real-dir", default=str(Path(__file__).resolve().parents[3] / "shared" / "data" / "real"),
                        help="real logs for the cross-flight validation (skipped if absent)")
+    add_sweep_options(bench)
     bench.set_defaults(func=_benchmark)

@@ -15,7 +15,6 @@ MPC-FullGP, every drone's RMS z error and the worst drone's), ``table_<scenario>
 from __future__ import annotations
 
 
-
 def _run(args) -> int:
     import dataclasses
     from pathlib import Path

@@ -18,8 +18,12 @@ Magnitudes of the simulator's own effects are relative to its calibrated values 
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+import json
 import math
+import tempfile
+from pathlib import Path
 from typing import Optional, Sequence
 
 import numpy as np
@@ -29,6 +33,7 @@ from lingp_mpc_ros.flightdata import FlightData
 from lingp_mpc_ros.gap.config import GapParams
 from lingp_mpc_ros.gap.diagnose import EXPLAINED, NO_GAP, PARTLY, UNEXPLAINED, GapDiagnosis, diagnose
 from lingp_mpc_ros.gap.simrun import Reference
+from lingp_mpc_ros.sweep import Cell, SweepOptions, run_sweep
 
 SINGLE_EFFECTS = ("downwash", "ground_effect", "rotor_drag", "motor_lag", "thrust_scale", "mass_offset",
                   "bias_wind", "mocap_latency")
@@ -364,7 +369,8 @@ def score_case(case: BenchmarkCase, diag: GapDiagnosis) -> CaseResult:
 
 
 def run_benchmark(n_cases: int = 40, seed: int = 0, duration_s: float = 40.0,
-                  params: Optional[GapParams] = None, n_swap: int = 0, n_hover: int = 0) -> dict:
+                  params: Optional[GapParams] = None, n_swap: int = 0, n_hover: int = 0,
+                  out_dir: Optional[Path] = None, options: Optional[SweepOptions] = None) -> dict:
     """Generate, diagnose and score ``n_cases`` flights, then ``n_swap`` swap and ``n_hover`` hover flights.
 
     Scoring: a single-effect (or other-shape, or hover) case is correct when the top-ranked effect is
@@ -372,13 +378,41 @@ def run_benchmark(n_cases: int = 40, seed: int = 0, duration_s: float = 40.0,
     a two-effect case when both are selected; a no-effect case when no significant gap is
     reported (anything else is a false alarm); the outside-the-library case when the verdict
     is "unexplained"; a swap case when downwash is ranked first (by consequence).
+
+    One sweep cell per case (:mod:`lingp_mpc_ros.sweep`): results are cached under
+    ``out_dir/cells/`` (a temporary folder when None) and run on ``options``' workers.
     """
     params = params or GapParams()
-    results = []
-    for case in draw_cases(n_cases, seed, n_swap, n_hover):
-        gen = fly_case(case, duration_s)
-        results.append(score_case(case, diagnose(list(gen.flights), params)))
-    return summarize(results)
+    gap = json.loads(json.dumps(dataclasses.asdict(params)))
+    cells = [Cell(f"{__name__}:case_cell", {"case": _case_config(case), "duration_s": float(duration_s), "gap": gap},
+                  f"case{case.index}_{case.kind}") for case in draw_cases(n_cases, seed, n_swap, n_hover)]
+    with contextlib.ExitStack() as stack:
+        folder = Path(out_dir) if out_dir is not None else Path(stack.enter_context(tempfile.TemporaryDirectory()))
+        done = run_sweep([cells], folder, options or SweepOptions(), label="lingp gap benchmark",
+                         describe=lambda c, r: f"{c.name}: {r['verdict']}, top {r['top_effect']}, "
+                                               f"{'correct' if r['correct'] else 'WRONG'}")
+    return summarize([_case_result(done[c.key]) for c in cells])
+
+
+def _case_config(case: BenchmarkCase) -> dict:
+    return {"index": case.index, "kind": case.kind, "effects": list(case.effects),
+            "magnitudes": dict(case.magnitudes), "seed": int(case.seed)}
+
+
+def _case_result(d: dict) -> CaseResult:
+    case = BenchmarkCase(d["index"], d["kind"], tuple(d["hidden"]), d["magnitudes"], d["seed"])
+    return CaseResult(case, d["verdict"], d["top_effect"], tuple(d["selected"]), d["correct"],
+                      d["residual_rms_before_g"], d["residual_rms_after_g"])
+
+
+def case_cell(config: dict, folder: Path, out_dir: Path) -> dict:
+    """The sweep cell of one case: fly it, diagnose it, score it (:meth:`CaseResult.to_dict`)."""
+    from lingp_mpc_ros.params import build_dataclass
+
+    c = config["case"]
+    case = BenchmarkCase(c["index"], c["kind"], tuple(c["effects"]), c["magnitudes"], c["seed"])
+    gen = fly_case(case, config["duration_s"])
+    return score_case(case, diagnose(list(gen.flights), build_dataclass(GapParams, config["gap"], "benchmark cell"))).to_dict()
 
 
 def summarize(results: Sequence[CaseResult]) -> dict:

@@ -42,3 +42,14 @@ def test_a_finished_cell_is_read_back_not_run_again(tmp_path):
     assert json.loads((folder / "result.json").read_text()) == first
     assert (folder / "artefact.txt").read_text() == "3"
     assert sorted(p.name for p in folder.iterdir()) == ["artefact.txt", "result.json"]  # no temporary left
+
+
+def test_a_bad_worker_count_is_named(capsys):
+    from lingp_mpc_ros.cli import main
+    from lingp_mpc_ros.sweep import SweepOptions
+
+    with pytest.raises(ParameterError, match="--workers 0: expected an integer >= 1"):
+        SweepOptions(workers=0)
+    with pytest.raises(SystemExit):
+        main(["table", "--quick", "--workers", "two"])
+    assert "--workers 'two': expected an integer >= 1" in capsys.readouterr().err
