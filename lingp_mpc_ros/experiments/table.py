@@ -179,7 +179,7 @@ def run_table(params: TableParams, preset: Optional[str] = None, out_dir: Path =
               options: SweepOptions = SweepOptions()) -> TableResult:
     """Measure Table I (see the module docstring) as a sweep (:mod:`.table_cells`): the cells'
     artefacts and cached results go to ``out_dir/cells/``; ``preset`` overrides ``params.preset``."""
-    from lingp_mpc_ros.experiments.table_cells import load_array, table_stages
+    from lingp_mpc_ros.experiments.table_cells import table_stages
 
     preset = preset or params.preset
     t_start = time.perf_counter()
@@ -200,7 +200,7 @@ def run_table(params: TableParams, preset: Optional[str] = None, out_dir: Path =
             continue
         row, dz = res["row"], next(d for d in params.dz_m if float(d) == res["dz_m"])
         values[row][dz].append((res["rms_z_error_m"], res["max_abs_z_error_m"], res["mean_abs_z_error_m"]))
-        steps[row][dz].append(load_array(out_dir, cell, "step_time_s.npy"))
+        steps[row][dz].append(np.load(cell_folder(out_dir, cell.key) / "step_time_s.npy"))
         failures[row][dz] += res["solver_failures"]
         if cell.config["trace"]:
             trace = np.load(cell_folder(out_dir, cell.key) / "trace.npz")

@@ -12,7 +12,6 @@ from __future__ import annotations
 import dataclasses
 import warnings
 from pathlib import Path
-from typing import Optional
 
 import numpy as np
 
@@ -122,8 +121,3 @@ def flight_cell(config: dict, folder: Path, out_dir: Path) -> dict:
             "max_abs_z_error_m": float(np.max(np.abs(ez))), "mean_abs_z_error_m": float(np.mean(np.abs(ez))),
             "solver_failures": int(res.metrics.solver_failures)}
 
-
-def load_array(out_dir: Path, cell: Cell, name: str) -> Optional[np.ndarray]:
-    """An artefact of a finished cell (``.npy``), or None when the cell wrote none."""
-    path = cell_folder(out_dir, cell.key) / name
-    return np.load(path) if path.is_file() else None
