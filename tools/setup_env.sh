@@ -6,7 +6,8 @@
 #      everything instead: the same pins, more slowly (README);
 #   3. the pinned Python dependencies of requirements.txt (ROS 2 Jazzy wheels included);
 #   4. the interface package msg_defs/ built with CMake and Ninja (a unity build:
-#      tools/msg_defs_unity.cmake) and installed into the venv prefix;
+#      tools/msg_defs_unity.cmake) and installed into the venv prefix, then Crazyswarm2's
+#      interface packages (msg_defs/crazyswarm2/) where Python does not import them already;
 #   5. this package installed editable, plus its ament-index/lib layout for `ros2 run`.
 # Steps 3 and 4 overlap: the ROS wheels (what the msg build needs) are installed first, then the
 # rest of requirements.txt is installed while msg_defs/ builds in the background.
@@ -66,30 +67,60 @@ install() {  # install LOG PIP-ARGS...: uv pip install into the venv, or pip whe
   fi
 }
 
-build_msgs() {
+req_hash=$(fingerprint requirements.txt)
+build_interfaces() {  # build_interfaces SRC NAME [CMAKE-ARGS...]: configure, build, install SRC into the venv
   # Ninja (from its PyPI wheel) sees the whole build graph and keeps every core busy, where the
   # Makefile generator's per-target recursion idles them: 28-39 s against 49-55 s here.
-  local build="$root/build/msg_defs"
+  local src=$1 name=$2
+  shift 2
+  local build="$root/build/$name"
   rm -rf "$build"
-  logged "$logs/msg_defs.configure.log" cmake -S msg_defs -B "$build" -G Ninja \
+  logged "$logs/$name.configure.log" cmake -S "$src" -B "$build" -G Ninja \
     -DCMAKE_MAKE_PROGRAM="$venv/bin/ninja" -DCMAKE_INSTALL_PREFIX="$venv" \
     -DCMAKE_PREFIX_PATH="$venv" -DPython3_EXECUTABLE="$venv/bin/python" -DBUILD_TESTING=OFF \
-    -DCMAKE_PROJECT_INCLUDE="$root/tools/msg_defs_unity.cmake" \
-    && logged "$logs/msg_defs.build.log" cmake --build "$build" -j"$(nproc)" \
-    && logged "$logs/msg_defs.install.log" cmake --install "$build"
+    -DCMAKE_PROJECT_INCLUDE="$root/tools/msg_defs_unity.cmake" "$@" \
+    && logged "$logs/$name.build.log" cmake --build "$build" -j"$(nproc)" \
+    && logged "$logs/$name.install.log" cmake --install "$build"
 }
 
-req_hash=$(fingerprint requirements.txt)
-msgs_hash=$(fingerprint $(find msg_defs -type f \( -name '*.msg' -o -name '*.srv' -o -name '*.txt' -o -name '*.cmake' -o -name '*.xml' \) | sort) requirements.txt tools/msg_defs_unity.cmake)
+# Crazyswarm2's interface packages (msg_defs/crazyswarm2/), for the crazyswarm2 interface: built
+# only where Python cannot import them already, so a sourced workspace with the real Crazyswarm2
+# keeps its own. A stamp means we built it before, so an edit is rebuilt.
+standins=()
+for src in msg_defs/crazyswarm2/*/; do
+  name=$(basename "$src")
+  hash=$(fingerprint $(find "$src" -type f | sort) requirements.txt tools/msg_defs_unity.cmake msg_defs/cmake/drop_manylinux_includes.cmake)
+  if up_to_date "$name" "$hash"; then
+    continue
+  elif [ ! -f "$venv/.stamp-$name" ] && "$venv/bin/python" -c "import $name.msg" 2> /dev/null; then
+    say "$name is importable already (a Crazyswarm2 workspace?): not building our stand-in"
+  else
+    standins+=("$name:$hash")
+  fi
+done
+
+build_msgs() {
+  if ! up_to_date msgs "$msgs_hash"; then
+    build_interfaces msg_defs msg_defs || return 1
+  fi
+  local entry
+  for entry in "${standins[@]}"; do
+    build_interfaces "msg_defs/crazyswarm2/${entry%%:*}" "${entry%%:*}" \
+      -DCMAKE_PROJECT_TOP_LEVEL_INCLUDES="$root/msg_defs/cmake/drop_manylinux_includes.cmake" || return 1
+    mark_done "${entry%%:*}" "${entry#*:}"
+  done
+}
+
+msgs_hash=$(fingerprint $(find msg_defs -path msg_defs/crazyswarm2 -prune -o -type f \( -name '*.msg' -o -name '*.srv' -o -name '*.txt' -o -name '*.cmake' -o -name '*.xml' \) -print | sort) requirements.txt tools/msg_defs_unity.cmake)
 msgs_pid=""
-if ! up_to_date msgs "$msgs_hash"; then
+if ! up_to_date msgs "$msgs_hash" || [ ${#standins[@]} -gt 0 ]; then
   if ! up_to_date requirements "$req_hash"; then
     # The msg build needs the ROS wheels, catkin-pkg and ninja; their own dependencies come
     # along, held to requirements.txt's pins by -c.
     say "installing the ROS 2 wheels (what msg_defs/ needs to build)"
     install "$logs/pip-ros.log" -c requirements.txt $(grep -E '^(ros-[a-z0-9-]+|catkin-pkg|ninja)==' requirements.txt)
   fi
-  say "building msg_defs/ (lingp_mpc_msgs) into $venv, in the background"
+  say "building msg_defs/ (lingp_mpc_msgs${standins:+ and the stand-ins ${standins[*]%%:*}}) into $venv, in the background"
   build_msgs &
   msgs_pid=$!
 fi
