@@ -8,7 +8,8 @@
 #   4. the interface package msg_defs/ built with CMake and Ninja (a unity build:
 #      tools/msg_defs_unity.cmake) and installed into the venv prefix, then Crazyswarm2's
 #      interface packages (msg_defs/crazyswarm2/) where Python does not import them already;
-#   5. this package installed editable, plus its ament-index/lib layout for `ros2 run`.
+#   5. this package installed editable, plus its ament-index/lib layout for `ros2 run`, and
+#      AMENT_PREFIX_PATH set by bin/activate so a real ros2cli finds it;
 # Steps 3 and 4 overlap: the ROS wheels (what the msg build needs) are installed first, then the
 # rest of requirements.txt is installed while msg_defs/ builds in the background.
 # Each step is skipped when the inputs it depends on have not changed since it last ran
@@ -147,5 +148,28 @@ if ! up_to_date package "$hash"; then
   "$venv/bin/python" -W ignore setup.py --quiet install_data --install-dir "$venv" > /dev/null
   mark_done package "$hash"
 fi
+
+# A real ros2cli (`ros2 run`, `ros2 pkg`) finds packages through the ament index of the prefixes
+# in AMENT_PREFIX_PATH; the venv is one such prefix (step 5), so bin/activate puts it in front and
+# deactivate restores the previous value. The block is replaced, not appended, on every run.
+activate="$venv/bin/activate"
+sed -i '/^# >>> lingp_mpc_ros ament prefix/,/^# <<< lingp_mpc_ros ament prefix/d' "$activate"
+cat >> "$activate" <<'ACTIVATE'
+# >>> lingp_mpc_ros ament prefix (tools/setup_env.sh)
+_lingp_old_ament_prefix_path=${AMENT_PREFIX_PATH-__unset__}
+export AMENT_PREFIX_PATH="$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
+eval "_lingp_venv_$(declare -f deactivate)"
+deactivate () {
+    if [ "$_lingp_old_ament_prefix_path" = __unset__ ]; then
+        unset AMENT_PREFIX_PATH
+    else
+        export AMENT_PREFIX_PATH="$_lingp_old_ament_prefix_path"
+    fi
+    unset _lingp_old_ament_prefix_path
+    _lingp_venv_deactivate "$@"
+    unset -f _lingp_venv_deactivate
+}
+# <<< lingp_mpc_ros ament prefix
+ACTIVATE
 
 say "environment ready in $venv"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -44,3 +45,23 @@ def test_ros2_run_finds_every_executable_through_the_ament_index(monkeypatch):
     run = subprocess.run([str(prefix / "lib" / "lingp_mpc_ros" / "lingp"), "--help"], capture_output=True, text=True, timeout=60)
     assert run.returncode == 0 and "replay" in run.stdout, run.stderr
     assert Path(get_package_share_directory("lingp_mpc_msgs"), "msg", "GPModel.msg").is_file()
+
+
+def test_activation_puts_the_venv_on_the_ament_prefix_path_and_deactivation_restores_it():
+    # What a real ros2cli does after `source .venv/bin/activate`: `ros2 pkg executables` lists the
+    # executable files of <prefix>/lib/<pkg>/ for the prefix the ament index finds the package in.
+    lookup = ("from pathlib import Path; from ament_index_python.packages import get_package_prefix as p; "
+              "print(p('lingp_mpc_ros')); "
+              "print(' '.join(sorted(f.name for f in (Path(p('lingp_mpc_ros')) / 'lib' / 'lingp_mpc_ros').iterdir())))")
+    script = (f'source "{sys.prefix}/bin/activate"; echo "$AMENT_PREFIX_PATH"; python -c "{lookup}"; '
+              'deactivate; echo "${AMENT_PREFIX_PATH-<unset>}"')
+    env = {k: v for k, v in os.environ.items() if k not in ("AMENT_PREFIX_PATH", "VIRTUAL_ENV")}
+    for before, after in ((None, "<unset>"), ("/opt/ros/jazzy", "/opt/ros/jazzy")):
+        run = subprocess.run(["bash", "-c", script], env=env if before is None else {**env, "AMENT_PREFIX_PATH": before},
+                             capture_output=True, text=True, timeout=120)
+        assert run.returncode == 0, run.stderr
+        path, prefix, executables, restored = run.stdout.strip().splitlines()[-4:]
+        assert path.split(":") == [sys.prefix] + ([before] if before else [])
+        assert prefix == sys.prefix
+        assert set(EXECUTABLES) <= set(executables.split()), executables
+        assert restored == after
