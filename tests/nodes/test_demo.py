@@ -1,4 +1,4 @@
-"""``lingp demo`` on Ctrl-C: every process of the graph stops and the bag is closed."""
+"""``lingp demo`` on Ctrl-C: every process of the graph stops and the bag is closed, with every topic Foxglove's layout reads."""
 
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ from lingp_mpc_ros.bag import bag_info
 from lingp_mpc_ros.graph import process_args, swarm_graph
 from lingp_mpc_ros.launcher import group_into_processes, process_layout
 from lingp_mpc_ros.params import params_dir
+from tests.foundation.test_foxglove_layout import assert_layout_fits_bag
 from tests.harness import ros_env, next_domain_id, wait_until
 
 pytestmark = pytest.mark.node  # starts ROS 2 processes (or DDS participants) without ros_graph
@@ -42,7 +43,7 @@ def _descendants(pid: int) -> list[int]:
     return found
 
 
-def test_ctrl_c_stops_the_whole_graph_and_closes_the_bag(tmp_path):
+def test_ctrl_c_stops_the_whole_graph_and_closes_the_bag_foxglove_can_show(tmp_path):
     env = ros_env(next_domain_id())
     demo = subprocess.Popen([sys.executable, "-m", "lingp_mpc_ros.cli", "demo", "--out", str(tmp_path)], env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -67,3 +68,5 @@ def test_ctrl_c_stops_the_whole_graph_and_closes_the_bag(tmp_path):
     bag = next(Path(tmp_path).glob("*/run.mcap"))
     info = bag_info(bag)
     assert info.complete and info.message_count > 0, info.problem
+    # The recorder opens a channel for every topic it discovers, so a flying graph's topics are all there.
+    assert_layout_fits_bag({topic: t.type_name for topic, t in info.topics.items()})
