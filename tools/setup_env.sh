@@ -68,7 +68,6 @@ install() {  # install LOG PIP-ARGS...: uv pip install into the venv, or pip whe
   fi
 }
 
-req_hash=$(fingerprint requirements.txt)
 build_interfaces() {  # build_interfaces SRC NAME [CMAKE-ARGS...]: configure, build, install SRC into the venv
   # Ninja (from its PyPI wheel) sees the whole build graph and keeps every core busy, where the
   # Makefile generator's per-target recursion idles them: 28-39 s against 49-55 s here.
@@ -112,6 +111,7 @@ build_msgs() {
   done
 }
 
+req_hash=$(fingerprint requirements.txt)
 msgs_hash=$(fingerprint $(find msg_defs -path msg_defs/crazyswarm2 -prune -o -type f \( -name '*.msg' -o -name '*.srv' -o -name '*.txt' -o -name '*.cmake' -o -name '*.xml' \) -print | sort) requirements.txt tools/msg_defs_unity.cmake)
 msgs_pid=""
 if ! up_to_date msgs "$msgs_hash" || [ ${#standins[@]} -gt 0 ]; then
