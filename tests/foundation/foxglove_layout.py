@@ -89,3 +89,15 @@ def check_field_path(type_name: str, fields: str) -> str:
             current = f"{package}/msg/{name_}"
     assert "/" not in current, f"{type_name}{fields}: ends on the message {current}, not a value"
     return current
+
+
+def assert_layout_fits_bag(channel_types: dict[str, str]) -> None:
+    """Every topic the layout reads is a channel of the bag (topic -> ``pkg/msg/Name``), and its paths resolve there."""
+    layout = load_layout()
+    wanted = [split_path(p) for p in message_paths(layout) if not p.startswith(SCRIPT_PREFIX)]
+    wanted += [(t, "") for s in scripts(layout) for t in s.inputs] + [(t, "") for t in scene_topics(layout)]
+    missing = sorted({t for t, _ in wanted if t not in channel_types})
+    assert not missing, f"topics of foxglove/lingp_layout.json not in the bag: {missing} (bag has {sorted(channel_types)})"
+    for topic, fields in wanted:
+        if fields:
+            check_field_path(channel_types[topic], fields)

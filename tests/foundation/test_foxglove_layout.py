@@ -1,7 +1,7 @@
 """foxglove/lingp_layout.json: Foxglove's exported-layout form, and every path it reads resolves on our message types.
 
 That every topic it names is in a ``lingp demo`` bag is checked on the demo's own bag
-(tests/nodes/test_demo.py, :func:`assert_layout_fits_bag`).
+(tests/nodes/test_demo.py, :func:`~tests.foundation.foxglove_layout.assert_layout_fits_bag`).
 """
 
 from __future__ import annotations
@@ -47,14 +47,3 @@ def test_every_message_path_resolves_on_the_graph_types():
     for topic in scene_topics(layout):
         assert _topic_type(topic) == "geometry_msgs/msg/PoseStamped", topic
 
-
-def assert_layout_fits_bag(channel_types: dict[str, str]) -> None:
-    """Every topic the layout reads is a channel of the bag (topic -> ``pkg/msg/Name``), and its paths resolve there."""
-    layout = load_layout()
-    wanted = [split_path(p) for p in message_paths(layout) if not p.startswith(SCRIPT_PREFIX)]
-    wanted += [(t, "") for s in scripts(layout) for t in s.inputs] + [(t, "") for t in scene_topics(layout)]
-    missing = sorted({t for t, _ in wanted if t not in channel_types})
-    assert not missing, f"topics of foxglove/lingp_layout.json not in the bag: {missing} (bag has {sorted(channel_types)})"
-    for topic, fields in wanted:
-        if fields:
-            check_field_path(channel_types[topic], fields)

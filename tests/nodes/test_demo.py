@@ -14,7 +14,7 @@ from lingp_mpc_ros.bag import bag_info
 from lingp_mpc_ros.graph import process_args, swarm_graph
 from lingp_mpc_ros.launcher import group_into_processes, process_layout
 from lingp_mpc_ros.params import params_dir
-from tests.foundation.test_foxglove_layout import assert_layout_fits_bag
+from tests.foundation.foxglove_layout import assert_layout_fits_bag
 from tests.harness import ros_env, next_domain_id, wait_until
 
 pytestmark = pytest.mark.node  # starts ROS 2 processes (or DDS participants) without ros_graph
