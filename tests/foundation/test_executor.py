@@ -7,6 +7,7 @@ callbacks ran while it waited.
 
 from __future__ import annotations
 
+import fcntl
 import os
 import subprocess
 import sys
@@ -21,7 +22,7 @@ from std_srvs.srv import SetBool
 
 from lingp_mpc_ros.nodes.common import ServiceThread, WithMessageInfo, drain, make_executor, spin_for, wait_until
 from tests.conftest import REPO_ROOT
-from tests.harness import next_domain_id, release_domain_id
+from tests.harness import DOMAIN_LOCK_DIR, next_domain_id, release_domain_id
 
 pytestmark = pytest.mark.node  # starts ROS 2 processes (or DDS participants) without ros_graph
 
@@ -138,19 +139,42 @@ def test_drain_handles_the_backlog_and_stops_when_nothing_more_comes(context):
     node.destroy_node()
 
 
+def _free_window(width: int = 3) -> range:
+    """The highest ``width`` domain ids that no live process (this one included) holds now: this
+    run's other tests, or another run on the host, may hold any fixed ids (under xdist a worker
+    keeps the domains of its earlier graph tests)."""
+    DOMAIN_LOCK_DIR.mkdir(exist_ok=True)
+
+    def free(domain: int) -> bool:
+        with (DOMAIN_LOCK_DIR / f"{domain}.lock").open("w") as lock:
+            try:
+                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)  # an own lock on another fd conflicts too
+            except BlockingIOError:
+                return False
+            fcntl.flock(lock, fcntl.LOCK_UN)
+            return True
+
+    for hi in range(101, width - 2, -1):
+        window = range(hi - width + 1, hi + 1)
+        if all(free(d) for d in window):
+            return window
+    pytest.fail(f"no {width} consecutive free test domain ids in 0-101")
+
+
 def test_a_domain_held_by_another_live_process_is_never_handed_out(monkeypatch):
-    # Two test runs on one host: a child process claims two domains of the range 7-9 and holds
-    # them while this process asks; only the third is free, and a fourth request is refused.
-    monkeypatch.setenv("LINGP_TEST_DOMAINS", "7-9")
+    # Two test runs on one host: a child process claims two domains of a three-domain range and
+    # holds them while this process asks; only the third is free, and a fourth request is refused.
+    window = _free_window()
+    monkeypatch.setenv("LINGP_TEST_DOMAINS", f"{window[0]}-{window[-1]}")
     script = ("from tests.harness import next_domain_id; import sys; "
               "print(next_domain_id(), next_domain_id(), flush=True); sys.stdin.read()")
     child = subprocess.Popen([sys.executable, "-c", script], cwd=REPO_ROOT, stdin=subprocess.PIPE,
                              stdout=subprocess.PIPE, text=True)
     try:
         held_by_child = {int(v) for v in child.stdout.readline().split()}
-        assert len(held_by_child) == 2 and held_by_child <= {7, 8, 9}
+        assert len(held_by_child) == 2 and held_by_child <= set(window)
         mine = next_domain_id()
-        assert {mine} == {7, 8, 9} - held_by_child
+        assert {mine} == set(window) - held_by_child
         with pytest.raises(RuntimeError, match="held by live test processes"):
             next_domain_id()
     finally:
