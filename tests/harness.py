@@ -38,6 +38,11 @@ DEFAULT_DOMAINS = "1-100"
 #: kernel drops them when the process dies, so a crashed run frees its domains).
 DOMAIN_LOCK_DIR = Path(tempfile.gettempdir()) / "lingp_mpc_ros_test_domains"
 _held_domains: dict[int, object] = {}
+#: How long a condition wait (a topic, a subscriber, the first messages of a node) waits before the
+#: test fails [s]. A limit for failing, never a duration: a passing test waits only as long as the
+#: condition takes. With five other jobs on this 2-core machine (load 14), a node took more than
+#: 30 s from its start to its first message.
+PATIENCE_S = 120.0
 
 
 def domain_range() -> range:
@@ -169,11 +174,11 @@ class Probe:
     def topic_types(self) -> dict[str, list[str]]:
         return dict(self.node.get_topic_names_and_types())
 
-    def wait_for_topic(self, topic: str, timeout_s: float = 15.0) -> list[str]:
+    def wait_for_topic(self, topic: str, timeout_s: float = PATIENCE_S) -> list[str]:
         self.spin_until(lambda: topic in self.topic_types(), timeout_s, f"topic {topic} to appear")
         return self.topic_types()[topic]
 
-    def collect(self, topic: str, msg_type: type, count: int, timeout_s: float = 15.0, qos=None) -> list:
+    def collect(self, topic: str, msg_type: type, count: int, timeout_s: float = PATIENCE_S, qos=None) -> list:
         """Subscribe to ``topic`` and return the first ``count`` messages."""
         from rclpy.qos import QoSProfile
 

@@ -23,9 +23,9 @@ def test_custom_messages_cross_two_processes(ros_graph):
     from lingp_mpc_msgs.msg import LinearizedGP, MotorCommand
 
     ros_graph.start_script(TALKER, "--rate-hz", "50", "--duration-s", "60")
-    ros_graph.probe.wait_for_topic("/test/lingp", timeout_s=30)
+    ros_graph.probe.wait_for_topic("/test/lingp")
     for topic, msg_type, make in (("/test/lingp", LinearizedGP, talker.lingp), ("/test/motors", MotorCommand, talker.motor_command)):
-        received = ros_graph.probe.collect(topic, msg_type, count=5, timeout_s=30)
+        received = ros_graph.probe.collect(topic, msg_type, count=5)
         for msg in received:
             assert_same_message(make(_seq(msg)), msg, skip=frozenset({"header.stamp"}))
 

@@ -14,10 +14,13 @@ from tests.foundation import talker
 # offset. The bounds are about correctness, not speed: a replayer that ignored the log times
 # (everything at once, or at a wrong rate) has a median error of ~0.5 s on this 2 s bag, while a
 # loaded 2-core VM stalls a correct one by milliseconds (median 5.5-6.3 ms measured at load 13,
-# ~0.1 ms idle). The schedule itself is checked exactly with a fake clock below, and the
-# achieved precision on a given machine is measured by bench/bench_replay.py.
+# ~0.1 ms idle). A single stall of the machine delays the messages behind it: 284 ms was measured
+# at load 14 (five other jobs on the 2 cores), so the worst message may be late by up to
+# WORST_TOLERANCE_S = 30 % of the bag, while a replayer dumping the bag at once is off by ~50 %.
+# The schedule itself is checked exactly with a fake clock below, and the achieved precision on a
+# given machine is measured by bench/bench_replay.py.
 MEDIAN_TOLERANCE_S = 25e-3
-WORST_TOLERANCE_S = 250e-3
+WORST_TOLERANCE_S = 0.6
 # The recorder subscribes to each topic when it discovers it: the replayer waits for it, however
 # long a busy machine takes to start the recorder (the default wait is 3 s).
 WAIT_FOR_SUBSCRIBERS_S = 120.0
@@ -124,8 +127,8 @@ def test_replay_publishes_clock_at_the_bag_times(ros_graph, tmp_path):
 
     original = make_bag(tmp_path / "original.mcap")
     ros_graph.start("lingp", "replay", str(tmp_path / "original.mcap"), "--topics", "/cf1/pose", "--loop")
-    ros_graph.probe.wait_for_topic("/clock", timeout_s=30)
-    clocks = ros_graph.probe.collect("/clock", Clock, count=20, timeout_s=30)
+    ros_graph.probe.wait_for_topic("/clock")
+    clocks = ros_graph.probe.collect("/clock", Clock, count=20)
     pose_times = {t for topic, t, _ in original if topic == "/cf1/pose"}
     for msg in clocks:
         assert msg.clock.sec * 1_000_000_000 + msg.clock.nanosec in pose_times

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.harness import wait_until
+from tests.harness import PATIENCE_S, wait_until
 
 HERE = Path(__file__).parent
 STOPS = 8
@@ -24,7 +24,7 @@ STOPS = 8
 
 def start_echo(ros_graph, *flags: str):
     node = ros_graph.start_script(HERE / "echo_node.py", *flags)
-    wait_until(lambda: "echoing" in node.output() or not node.running, 20.0, "the echo node's first message")
+    wait_until(lambda: "echoing" in node.output() or not node.running, PATIENCE_S, "the echo node's first message")
     assert node.running, node.output()
     return node
 

@@ -25,7 +25,7 @@ from lingp_mpc_ros.nodes.bo_supervisor import RELIABLE_HISTORY_QOS
 from lingp_mpc_ros.nodes.common import LOCKSTEP_QOS
 from lingp_mpc_ros.params import load_yaml, params_dir
 from lingp_mpc_ros.planning import load_planner_params
-from tests.harness import RosGraph
+from tests.harness import PATIENCE_S, RosGraph
 from tests.nodes.graph import LOWER, PATIENT_WAITS, UPPER, swap_start_sim_config
 
 N_EPISODES = 3          # bo.yaml: the first two are seeded random, the third is UCB
@@ -101,7 +101,7 @@ def bo_run(tmp_path_factory):
         probe.spin_until(lambda: sum(s.drone == LOWER for s in seen["sample"]) >= announced, 60.0,
                          f"the {announced} force samples the results announce")
         last_version = max(m.version for m in seen["model"])
-        probe.spin_until(lambda: any(m.valid and m.model_version == last_version for m in seen["lingp"]), 15.0,
+        probe.spin_until(lambda: any(m.valid and m.model_version == last_version for m in seen["lingp"]), PATIENCE_S,
                          f"a valid /{LOWER}/lingp of model version {last_version}")
 
         client = node.create_client(RunEpisode, "/bo/run_episode")
@@ -112,7 +112,7 @@ def bo_run(tmp_path_factory):
             t = req.episode.target_relative_position_m
             t.x, t.y, t.z = x
             future = client.call_async(req)
-            probe.spin_until(future.done, 10.0, f"the runner's answer to a bad request ({name})")
+            probe.spin_until(future.done, PATIENCE_S, f"the runner's answer to a bad request ({name})")
             bad[name] = future.result().result
         for name, proc in procs.items():
             assert proc.running, f"{name} died:\n{proc.output()}"

@@ -16,7 +16,7 @@ from lingp_mpc_ros.graph import process_args, swarm_graph
 from lingp_mpc_ros.launcher import group_into_processes, process_layout
 from lingp_mpc_ros.params import params_dir
 from tests.foundation.foxglove_layout import assert_layout_fits_bag
-from tests.harness import ros_env, next_domain_id, wait_until
+from tests.harness import PATIENCE_S, ros_env, next_domain_id, wait_until
 
 pytestmark = pytest.mark.node  # starts ROS 2 processes (or DDS participants) without ros_graph
 
@@ -73,12 +73,12 @@ def test_ctrl_c_stops_the_whole_graph_and_closes_the_bag_foxglove_can_show(tmp_p
                           next(runs.glob("*/logs/mission.log")).read_text(errors="replace"))
         assert phase and float(phase.group(1)) > 300.0, phase
         demo.send_signal(signal.SIGINT)
-        output, _ = demo.communicate(timeout=60)
+        output, _ = demo.communicate(timeout=PATIENCE_S)
     finally:
         if demo.poll() is None:
             demo.kill()
     assert demo.returncode == 130, output
-    wait_until(lambda: not _children_alive(children), timeout_s=30, what="every node process to exit")
+    wait_until(lambda: not _children_alive(children), timeout_s=PATIENCE_S, what="every node process to exit")
     bag = next(runs.glob("*/run.mcap"))
     info = bag_info(bag)
     assert info.complete and info.message_count > 0, info.problem

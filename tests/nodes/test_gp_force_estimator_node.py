@@ -24,6 +24,7 @@ from lingp_mpc_ros.interfaces import fill_ros_message, motor_command_msg, odomet
 from lingp_mpc_ros.launcher import ros_args
 from lingp_mpc_ros.nodes.common import LOCKSTEP_QOS
 from lingp_mpc_ros.params import params_dir
+from tests.harness import PATIENCE_S
 
 PERIOD_S = 0.01
 IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
@@ -51,7 +52,7 @@ def test_refit_up_to_a_sim_time_waits_for_the_stream_and_fits_exactly_that(ros_g
     # a second or two); the late one waits the whole of it, so it is not longer than needed.
     ros_graph.start("gp_force_estimator", *ros_args([params_dir() / "nodes.yaml"], {"refit_data_wait_s": REFIT_WAIT_S}))
     probe.spin_until(lambda: client.service_is_ready() and all(p.get_subscription_count() for p in pubs.values()),
-                     20.0, "the estimator's subscriptions and /gp/refit")
+                     PATIENCE_S, "the estimator's subscriptions and /gp/refit")
 
     def publish(k_from: int, k_to: int) -> None:
         for k in range(k_from, k_to):

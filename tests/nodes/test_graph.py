@@ -20,7 +20,7 @@ from lingp_mpc_ros.experiments.runner import run_flight
 from lingp_mpc_ros.gp.model import GPModel
 from lingp_mpc_ros.interfaces import FAILSAFE_HOLD, FAILSAFE_NOMINAL_MPC, odometry_from_msg, status_from_msg
 from lingp_mpc_ros.timing import load_timing
-from tests.harness import RosGraph
+from tests.harness import PATIENCE_S, RosGraph
 from lingp_mpc_ros.graph import controller_role
 from lingp_mpc_ros.launcher import process_layout, process_of
 from tests.nodes.graph import FLY, LOWER, PATIENT_WAITS, UPPER, mission_plan, start_graph, stop_recording
@@ -195,7 +195,7 @@ def test_killed_linearizer_and_nan_odometry_are_survived(ros_graph, tmp_path, co
     bad.pose.pose.position.x = math.nan
     bad.pose.pose.orientation.w = 1.0
     publisher = probe.node.create_publisher(Odometry, f"/{LOWER}/odom", LOCKSTEP_QOS)
-    probe.spin_until(lambda: publisher.get_subscription_count() > 0, timeout_s=30, what="subscribers of the fake odometry")
+    probe.spin_until(lambda: publisher.get_subscription_count() > 0, timeout_s=PATIENCE_S, what="subscribers of the fake odometry")
     publisher.publish(bad)
     probe.spin_until(lambda: any(s.failsafe == FAILSAFE_HOLD for s in statuses), timeout_s=60, what="a HOLD status")
     hold = next(s for s in statuses if s.failsafe == FAILSAFE_HOLD)

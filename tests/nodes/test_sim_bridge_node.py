@@ -15,6 +15,7 @@ from rosgraph_msgs.msg import Clock
 from lingp_mpc_ros.nodes.common import LOCKSTEP_QOS
 from lingp_mpc_ros.interfaces import fill_ros_message, motor_command_msg, position_setpoint_msg, state_from_odometry
 from sim_bridge.config import load_sim_config
+from tests.harness import PATIENCE_S
 
 CONFIG = load_sim_config()
 DT_S = CONFIG.control_dt_s
@@ -30,16 +31,16 @@ def test_topics_types_and_lockstep_timeouts(ros_graph):
     probe = ros_graph.probe
     for topic, type_name in (("/clock", "rosgraph_msgs/msg/Clock"), ("/cf1/pose", "geometry_msgs/msg/PoseStamped"),
                              ("/cf1/odom", "nav_msgs/msg/Odometry"), ("/cf2/sim_status", "lingp_mpc_msgs/msg/VehicleStatus")):
-        assert probe.wait_for_topic(topic, timeout_s=30) == [type_name]
+        assert probe.wait_for_topic(topic) == [type_name]
     # Before cf1's first answer the bridge waits (deterministic start): sim time stays at 0.
-    first = probe.collect("/cf1/odom", Odometry, count=1, timeout_s=30, qos=LOCKSTEP_QOS)[0]
+    first = probe.collect("/cf1/odom", Odometry, count=1, qos=LOCKSTEP_QOS)[0]
     assert (first.header.stamp.sec, first.header.stamp.nanosec) == (0, 0)
     # cf1 answers tick 0 once and then falls silent: every later tick waits the 0.2 s timeout,
     # and the timeouts are counted and reported.
     pub = probe.node.create_publisher(MotorCommand, "/cf1/cmd_motors", LOCKSTEP_QOS)
-    probe.spin_until(lambda: pub.get_subscription_count() > 0, timeout_s=30, what="the bridge to subscribe")
+    probe.spin_until(lambda: pub.get_subscription_count() > 0, timeout_s=PATIENCE_S, what="the bridge to subscribe")
     pub.publish(fill_ros_message(MotorCommand(), motor_command_msg(0.0, "cf1", [HOVER_U["cf1"]] * 4)))
-    statuses = probe.collect("/cf1/sim_status", VehicleStatus, count=4, timeout_s=30)
+    statuses = probe.collect("/cf1/sim_status", VehicleStatus, count=4)
     assert statuses[-1].lockstep_timeouts >= 2
     assert "cf1: no command for tick" in bridge.output()
 
@@ -97,11 +98,11 @@ def test_setpoint_drone_flies_while_motor_commands_are_sanitized(ros_graph):
 
     ros_graph.probe.spin_until(send, timeout_s=90, what="cf2 within 5 cm of its setpoint")
     ros_graph.probe.spin_until(lambda: "cf1" in status and "non_finite" in status["cf1"].bad_command_reasons,
-                               timeout_s=30, what="non_finite counted for cf1")
+                               timeout_s=PATIENCE_S, what="non_finite counted for cf1")
     assert np.all(np.isfinite(latest["cf1"]))
     log = bridge.output()
     assert "cf1: bad motor command non_finite" in log
-    ros_graph.probe.spin_until(lambda: "cf9" in bridge.output(), timeout_s=30, what="a warning about cf9")
+    ros_graph.probe.spin_until(lambda: "cf9" in bridge.output(), timeout_s=PATIENCE_S, what="a warning about cf9")
 
 
 def test_realtime_mode_paces_sim_time_by_the_wall_clock(ros_graph):
@@ -109,9 +110,9 @@ def test_realtime_mode_paces_sim_time_by_the_wall_clock(ros_graph):
 
     start_bridge(ros_graph, "mode:=realtime", "real_time_factor:=2.0")
     probe = ros_graph.probe
-    probe.wait_for_topic("/clock", timeout_s=30)
+    probe.wait_for_topic("/clock")
     wall0 = time.monotonic()
-    clocks = probe.collect("/clock", Clock, count=100, timeout_s=30)  # volatile: no latched backlog
+    clocks = probe.collect("/clock", Clock, count=100)  # volatile: no latched backlog
     wall_s = time.monotonic() - wall0
     t = [c.clock.sec + c.clock.nanosec * 1e-9 for c in clocks]
     # Nobody answers, yet time moves one control period per message (no lockstep), and never
