@@ -39,6 +39,8 @@ Two presets (``effects.downwash.preset``):
 
 from __future__ import annotations
 
+import math
+from types import SimpleNamespace
 from typing import Sequence
 
 import numpy as np
@@ -68,18 +70,28 @@ def realistic_force_z_n(dz_m: np.ndarray, dxy_m: np.ndarray, gain: np.ndarray | 
     return realistic_force_from_sq(np.asarray(dz_m, dtype=float), dxy * dxy, gain, params)
 
 
-def realistic_force_from_sq(dz_m: np.ndarray, dxy_sq_m2: np.ndarray, gain: np.ndarray | float,
-                            params: RealisticDownwashParams) -> np.ndarray:
+#: Up to this many drones :class:`DownwashModel` sums the realistic preset pair by pair in floats.
+SCALAR_PAIRS_MAX_DRONES = 5
+
+#: The three functions :func:`realistic_force_from_sq` needs, for Python floats (``xp=SCALAR_MATH``).
+SCALAR_MATH = SimpleNamespace(maximum=max, exp=math.exp, expm1=math.expm1)
+
+
+def realistic_force_from_sq(dz_m, dxy_sq_m2, gain, params: RealisticDownwashParams, xp=np):
     """The ``realistic`` preset's formula, the only place it is written (the simulator, the
     calibration tool and :func:`realistic_force_z_n` all call it): f_z (N) from the vertical
-    offsets ``dz_m`` (m) and the squared lateral distances ``dxy_sq_m2`` (m^2). Broadcasts."""
+    offsets ``dz_m`` (m) and the squared lateral distances ``dxy_sq_m2`` (m^2). Broadcasts.
+
+    ``xp`` supplies ``maximum``, ``exp`` and ``expm1``: numpy for arrays, :data:`SCALAR_MATH`
+    for one pair in Python floats (a numpy call costs more than the whole formula in floats).
+    """
     # Written for few numpy calls: it runs every physics step. The rise factor
     # 1 - exp(-dz/rise) is exactly 0 at dz = 0, so clipping dz at 0 zeroes every
     # pair whose neighbour is not above, without a separate mask.
-    dzp = np.maximum(dz_m, 0.0)
+    dzp = xp.maximum(dz_m, 0.0)
     width = params.width_0_m + params.width_slope * dzp
-    envelope = np.exp(-dzp / params.decay_m - 0.5 * dxy_sq_m2 / (width * width))
-    return (params.amplitude_n * gain) * np.expm1(-dzp / params.rise_m) * envelope
+    envelope = xp.exp(-dzp / params.decay_m - 0.5 * dxy_sq_m2 / (width * width))
+    return (params.amplitude_n * gain) * xp.expm1(-dzp / params.rise_m) * envelope
 
 
 class DownwashModel:
@@ -106,6 +118,10 @@ class DownwashModel:
         # s_ij, receiver i (row) under source j (column)
         self._gain_ij = np.array([[params.realistic.gain(ti, tj, mj) for tj, mj in zip(types, mass)] for ti in types])
         self._paper = params.preset == "paper"
+        self._gain_rows = self._gain_ij.tolist()
+        # Few drones: the pairs one by one in Python floats beat the (N, N) arrays, whose cost is
+        # a dozen numpy calls whatever N is (measured crossover ~5 drones, bench/bench_sim.py).
+        self._by_pair = not self._paper and mass.size <= SCALAR_PAIRS_MAX_DRONES
 
     def pair_forces_z_n(self, positions_m: np.ndarray) -> np.ndarray:
         """f_z (N) on drone i from drone j, shape (N, N); diagonal is 0."""
@@ -120,4 +136,24 @@ class DownwashModel:
 
     def forces_z_n(self, positions_m: np.ndarray) -> np.ndarray:
         """Total downwash f_z (N) on every drone, shape (N,), from world positions (N, 3) (m)."""
+        if self._by_pair:
+            return np.array(self._forces_by_pair(np.asarray(positions_m, dtype=float).tolist()))
         return np.add.reduce(self.pair_forces_z_n(positions_m), axis=1)
+
+    def _forces_by_pair(self, positions: list) -> list:
+        """:meth:`forces_z_n` for the realistic preset, one unordered pair at a time: only the
+        lower drone of a pair feels the other (f_z is 0 for a neighbour not above)."""
+        gains, params = self._gain_rows, self.params.realistic
+        out = [0.0] * len(positions)
+        for i, (xi, yi, zi) in enumerate(positions):
+            for j in range(i + 1, len(positions)):
+                xj, yj, zj = positions[j]
+                dz = zj - zi
+                if dz == 0.0:
+                    continue
+                dxy_sq = (xj - xi) * (xj - xi) + (yj - yi) * (yj - yi)
+                if dz > 0.0:
+                    out[i] += realistic_force_from_sq(dz, dxy_sq, gains[i][j], params, SCALAR_MATH)
+                else:
+                    out[j] += realistic_force_from_sq(-dz, dxy_sq, gains[j][i], params, SCALAR_MATH)
+        return out

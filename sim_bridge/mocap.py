@@ -16,8 +16,6 @@ from typing import NamedTuple
 import numpy as np
 from scipy.special import ndtri
 
-from lingp_mpc_ros.rotation import quaternion_multiply
-
 from sim_bridge.config import MocapParams
 from sim_bridge.noise import NormalBlocks
 
@@ -87,12 +85,12 @@ class MocapStream:
         quat = quaternion_xyzw
         # Draw every stream every time so that switching one noise on or off does not shift the others.
         # Columns 0-2 position noise, 3-5 rotation vector, 6 dropout: P(Z < ndtri(p)) = p.
-        gauss, dq = self._noise.next()
+        gauss, rotate = self._noise.next()
         keep = gauss[:, 6] >= self._drop_threshold
         if p.position_std_m > 0:
             pos = pos + p.position_std_m * gauss[:, :3]
-        if dq is not None:
-            quat = quaternion_multiply(dq, quat)
+        if rotate is not None:
+            quat = (rotate @ quat[:, :, None])[:, :, 0]
         stamp = step / self.physics_rate_hz
         arrival_step = step + self.latency_steps
         arrival = arrival_step / self.physics_rate_hz

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lingp_mpc_ros.rotation import small_rotvec_to_quaternion
+from lingp_mpc_ros.rotation import quaternion_multiply, small_rotvec_to_quaternion
 
 
 class NormalBlocks:
@@ -23,8 +23,10 @@ class NormalBlocks:
     block
         Samples per generator call.
     rotvec_std_rad, rotvec_columns
-        If ``rotvec_std_rad`` > 0, :meth:`next` also returns unit quaternions of the rotation
-        vectors ``rotvec_std_rad * sample[..., rotvec_columns]``, precomputed per block.
+        If ``rotvec_std_rad`` > 0, :meth:`next` also returns, for the unit quaternions dq of the
+        rotation vectors ``rotvec_std_rad * sample[..., rotvec_columns]``, the matrices L
+        (..., 4, 4) of q -> dq * q (Hamilton product), precomputed per block: applying the
+        noise to a quaternion is then one matrix product instead of a product of quaternions.
     """
 
     def __init__(self, rng: np.random.Generator, shape: tuple[int, ...], block: int = 256,
@@ -36,15 +38,17 @@ class NormalBlocks:
         self._cols = rotvec_columns
         self._k = self._block
         self._draws = np.empty((0,) + self._shape)
-        self._quats = None
+        self._rotations = None
 
     def next(self) -> tuple[np.ndarray, np.ndarray | None]:
-        """One sample (view, do not write into it) and its rotation quaternions (or None)."""
+        """One sample (view, do not write into it) and its left-multiplication matrices (or None)."""
         if self._k >= self._block:
             self._draws = self._rng.standard_normal((self._block,) + self._shape)
             if self._std > 0:
-                self._quats = small_rotvec_to_quaternion(self._std * self._draws[..., self._cols])
+                dq = small_rotvec_to_quaternion(self._std * self._draws[..., self._cols])
+                # Column c of L is dq * e_c: the Hamilton product written once, in lingp_mpc_ros.rotation.
+                self._rotations = np.swapaxes(quaternion_multiply(dq[..., None, :], np.eye(4)), -1, -2)
             self._k = 0
         k = self._k
         self._k += 1
-        return self._draws[k], (None if self._quats is None else self._quats[k])
+        return self._draws[k], (None if self._rotations is None else self._rotations[k])

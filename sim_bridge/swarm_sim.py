@@ -28,7 +28,7 @@ from typing import Callable, Mapping, NamedTuple, Optional
 
 import numpy as np
 
-from lingp_mpc_ros.rotation import quaternion_multiply, rpy_to_quaternion
+from lingp_mpc_ros.rotation import rpy_to_quaternion
 
 from sim_bridge.commands import CommandEvent, CommandSanitizer, MotorCommand, SetpointCommand
 from sim_bridge.config import GRAVITY_MPS2, SimConfig
@@ -166,6 +166,9 @@ class SwarmSim:
         self._pids = [OnboardPid(config.onboard_pid, q, config.control_dt_s) for q in params]
         self._mocap = MocapStream(config.mocap, self.names, config.physics_rate_hz)
         self._dt = config.physics_dt_s
+        # Read every control period: plain attributes (the config's are properties).
+        self._steps_per_control = config.steps_per_control
+        self._thrust_scale_params = config.effects.thrust_scale
         self.reset()
 
     # ------------------------------------------------------------------ lifecycle
@@ -311,13 +314,15 @@ class SwarmSim:
     # ------------------------------------------------------------------ state
     def _read_state(self) -> None:
         c = self._client
-        rows = []
+        flat: list = []
         for bid in self._body_ids:
             p, q = pb.getBasePositionAndOrientation(bid, physicsClientId=c)
             v, w = pb.getBaseVelocity(bid, physicsClientId=c)
-            # One flat row per drone and one array conversion for the swarm: conversions dominate at small N.
-            rows.append(p + q + v + w + pb.getMatrixFromQuaternion(q, physicsClientId=c))
-        table = np.array(rows)
+            # PyBullet's rotation matrix per body costs less than computing it in numpy from the
+            # quaternions (measured, 2 and 16 drones). One flat list and one conversion for the
+            # swarm (np.fromiter: no shape discovery, a fresh array as state() needs).
+            flat += p + q + v + w + pb.getMatrixFromQuaternion(q, physicsClientId=c)
+        table = np.fromiter(flat, float, len(flat)).reshape(self._n, 22)
         self._table = table
         self._pos = table[:, 0:3]
         self._quat = table[:, 3:7]
@@ -360,10 +365,10 @@ class SwarmSim:
         e = self.config.onboard_estimate
         if not (e.position_std_m or e.velocity_std_mps or e.attitude_std_rad or e.rate_std_radps):
             return truth
-        noise, dq = self._est_noise.next()
+        noise, rotate = self._est_noise.next()
         quat = truth.quaternion_xyzw
-        if dq is not None:
-            quat = quaternion_multiply(dq, quat)
+        if rotate is not None:
+            quat = (rotate @ quat[:, :, None])[:, :, 0]
         return SwarmState(self.names, truth.t_s, truth.position_m + e.position_std_m * noise[:, 0:3], quat,
                           truth.velocity_mps + e.velocity_std_mps * noise[:, 6:9],
                           truth.angular_velocity_body_radps + e.rate_std_radps * noise[:, 9:12])
@@ -399,14 +404,14 @@ class SwarmSim:
 
         u_applied = self._control_law(t)
         self._w_cmd = np.sqrt(u_applied)
-        if self.config.effects.thrust_scale.enabled:
-            self._kf_true = self._kf_nominal * thrust_factor(t, self._thrust_scale, self.config.effects.thrust_scale)
+        if self._thrust_scale_params.enabled:
+            self._kf_true = self._kf_nominal * thrust_factor(t, self._thrust_scale, self._thrust_scale_params)
         self._update_slow_terms()
 
         mocap = list(self._pending_mocap)
         self._pending_mocap = []
         interaction = 0.0
-        k = self.config.steps_per_control
+        k = self._steps_per_control
         for sub in range(k):
             interaction = interaction + self._physics_step(sub)
             mocap.extend(self._mocap.on_physics_step(self._step_count, self._pos, self._quat))
