@@ -14,6 +14,11 @@ A third: the same step with K = 0..4 neighbours (N = 20): the upper drone of the
 copies of its path offset by NEIGHBOUR_OFFSETS_M, each with its own synthetic downwash (summed
 in the simulated force) and its own LinGP term and collision half-space in the MPC.
 
+Rows: ``admm`` and ``osqp`` are the Python controller (LinMpcController) with each QP backend;
+``c`` is the exported C step (``lingp fly --backend c``, CLinMpcController: the same checks of
+the inputs in Python, then one C call), built with the host's ``cc`` (skipped with a line when
+there is none). Its "x LQR" is against the Python LQR step of the same run.
+
 Usage:  .venv/bin/python bench/bench_control.py [--horizons 10 20 30] [--steps 800]
 """
 
@@ -21,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import shutil
 import time
 import warnings
 
@@ -28,6 +34,7 @@ import numpy as np
 
 from lingp_mpc_ros.control import LinMpcController, load_mpc_params
 from lingp_mpc_ros.model import rk4_step
+from lingp_mpc_ros.onchip.host import CLinMpcController
 from lingp_mpc_ros.planning import load_planner_params, plan_swap
 
 warnings.simplefilter("ignore", PendingDeprecationWarning)
@@ -58,7 +65,7 @@ def run(backend: str, horizon: int, steps: int, neighbours: int | None = None) -
     planner = load_planner_params()
     dt = params.control_period_s
     plan = plan_swap(planner.swap)
-    ctrl = LinMpcController(params, backend=backend)
+    ctrl = CLinMpcController(params) if backend == "c" else LinMpcController(params, backend=backend)
     prob = ctrl.problem
     offsets = NEIGHBOUR_OFFSETS_M[: 1 if neighbours is None else neighbours]
     x = np.zeros(12)
@@ -149,9 +156,12 @@ def main() -> None:
     parser.add_argument("--horizons", type=int, nargs="+", default=[10, 20, 30])
     parser.add_argument("--steps", type=int, default=800, help="control steps per run (swap lasts 8 s = 800)")
     args = parser.parse_args()
+    backends = ("admm", "osqp", "c") if shutil.which("cc") else ("admm", "osqp")
+    if "c" not in backends:
+        print("no cc on PATH: the c rows (exported C step) are skipped")
     print(f"{'backend':7s} {'N':>3s} {'median ms':>10s} {'p95 ms':>8s} {'LQR ms':>8s} {'x LQR':>7s} {'it med':>6s} {'it max':>6s} {'unconv':>6s} {'fallbk':>6s} {'min sep m':>9s}")
     for n in args.horizons:
-        for backend in ("admm", "osqp"):
+        for backend in backends:
             r = run(backend, n, args.steps)
             print(
                 f"{r['backend']:7s} {r['N']:3d} {r['median_ms']:10.3f} {r['p95_ms']:8.3f} {r['lqr_median_ms']:8.4f} "
@@ -162,7 +172,7 @@ def main() -> None:
     print("K neighbours (N=20; x LQR = median and p95 step over the median LQR step of the same run):")
     print(f"{'backend':7s} {'K':>3s} {'median ms':>10s} {'p95 ms':>8s} {'LQR ms':>8s} {'x LQR':>7s} {'p95 x':>7s} {'it med':>6s} {'it max':>6s} {'unconv':>6s} {'fallbk':>6s} {'min sep m':>9s}")
     for k_nb in range(len(NEIGHBOUR_OFFSETS_M) + 1):
-        for backend in ("admm", "osqp"):
+        for backend in backends:
             r = run(backend, 20, args.steps, neighbours=k_nb)
             print(
                 f"{r['backend']:7s} {r['K']:3d} {r['median_ms']:10.3f} {r['p95_ms']:8.3f} {r['lqr_median_ms']:8.4f} "

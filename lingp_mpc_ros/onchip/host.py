@@ -60,16 +60,16 @@ class _Status(ctypes.Structure):
                 ("primal_residual", ctypes.c_float), ("dual_residual", ctypes.c_float)]
 
 
-def _f32(a: np.ndarray):
-    return np.ascontiguousarray(a, dtype=np.float32)
-
-
 def _ptr(a: np.ndarray):
     return a.ctypes.data_as(ctypes.POINTER(ctypes.c_float))
 
 
 class CStep:
     """One loaded copy of the C step (its static state is this object's: one library file each).
+
+    The call path is lean: float32 input and output buffers, their pointers, the status struct
+    and the views of the C step's prediction arrays are made once here; a step only copies
+    the inputs into the buffers (float64 -> float32) and calls C.
 
     Parameters
     ----------
@@ -94,6 +94,20 @@ class CStep:
             getattr(lib, name).restype = fp
         self._lib = lib
         lib.lingp_mpc_init()
+        n, k = horizon, max_neighbours
+        self._x_ref = np.zeros((n + 1, NX), dtype=np.float32)
+        self._u_ref = np.zeros((n, NU), dtype=np.float32)
+        self._nb = np.zeros((k, n + 1, 3), dtype=np.float32)
+        self._d_mat = np.zeros((k, 3, 3), dtype=np.float32)
+        self._c_n = np.zeros(3, dtype=np.float32)
+        self._x = np.zeros(NX, dtype=np.float32)
+        self._u = np.zeros(NU, dtype=np.float32)
+        self._status = _Status()
+        self._status_ref = ctypes.byref(self._status)
+        self._p = {name: _ptr(getattr(self, "_" + name)) for name in ("x_ref", "u_ref", "nb", "d_mat", "c_n", "x", "u")}
+        # The prediction arrays are static in the C step: their addresses never change.
+        self._x_pred = np.ctypeslib.as_array(lib.lingp_mpc_predicted_states(), shape=((n + 1) * NX,)).reshape(n + 1, NX)
+        self._u_pred = np.ctypeslib.as_array(lib.lingp_mpc_predicted_inputs(), shape=(n * NU,)).reshape(n, NU)
 
     def _check(self, code: int, call: str) -> None:
         if code != 0:
@@ -106,28 +120,30 @@ class CStep:
     def set_inputs(self, x_ref: np.ndarray, u_ref: np.ndarray, neighbours: np.ndarray, d_mat: np.ndarray,
                    c_n: np.ndarray) -> None:
         """Reference (N+1, 12), (N, 4); neighbours (K, N+1, 3) m; LinGP D (K' , 3, 3) N/m (K' = 0 or K), c (3,) N."""
-        if neighbours.shape[0] > self.max_neighbours:
-            raise DataError(f"neighbour_positions: {neighbours.shape[0]} neighbours, the C step was generated for "
-                            f"at most K_MAX = {self.max_neighbours} (params/onchip.yaml max_neighbours)")
-        xr, ur, nb, dm, c = _f32(x_ref), _f32(u_ref), _f32(neighbours), _f32(d_mat), _f32(c_n)
-        self._check(self._lib.lingp_mpc_set_reference(_ptr(xr), _ptr(ur)), "set_reference")
-        self._check(self._lib.lingp_mpc_set_neighbours(nb.shape[0], _ptr(nb)), "set_neighbours")
-        self._check(self._lib.lingp_mpc_set_lingp(dm.shape[0], _ptr(dm), _ptr(c)), "set_lingp")
+        k, k_d = neighbours.shape[0], d_mat.shape[0]
+        for name, count in (("neighbour_positions", k), ("lingp D", k_d)):
+            if count > self.max_neighbours:
+                raise DataError(f"{name}: {count} neighbours, the C step was generated for "
+                                f"at most K_MAX = {self.max_neighbours} (params/onchip.yaml max_neighbours)")
+        p = self._p
+        self._x_ref[...] = x_ref
+        self._u_ref[...] = u_ref
+        self._nb[:k] = neighbours
+        self._d_mat[:k_d] = d_mat
+        self._c_n[...] = c_n
+        self._check(self._lib.lingp_mpc_set_reference(p["x_ref"], p["u_ref"]), "set_reference")
+        self._check(self._lib.lingp_mpc_set_neighbours(k, p["nb"]), "set_neighbours")
+        self._check(self._lib.lingp_mpc_set_lingp(k_d, p["d_mat"], p["c_n"]), "set_lingp")
 
     def step(self, x: np.ndarray) -> tuple[np.ndarray, _Status]:
-        """Rotor command (4,) ((rad/s)^2) and status for the state x (12,)."""
-        x32 = _f32(x)
-        u = np.empty(NU, dtype=np.float32)
-        status = _Status()
-        self._check(self._lib.lingp_mpc_step(_ptr(x32), _ptr(u), ctypes.byref(status)), "step")
-        return u.astype(float), status
+        """Rotor command (4,) ((rad/s)^2) and status (a copy) for the state x (12,)."""
+        self._x[...] = x
+        self._check(self._lib.lingp_mpc_step(self._p["x"], self._p["u"], self._status_ref), "step")
+        return self._u.astype(float), _Status.from_buffer_copy(self._status)
 
     def prediction(self) -> tuple[np.ndarray, np.ndarray]:
-        """Last step's predicted states (N+1, 12) and normalized inputs (N, 4)."""
-        n = self.horizon
-        xs = np.ctypeslib.as_array(self._lib.lingp_mpc_predicted_states(), shape=((n + 1) * NX,))
-        us = np.ctypeslib.as_array(self._lib.lingp_mpc_predicted_inputs(), shape=(n * NU,))
-        return xs.reshape(n + 1, NX).astype(float), us.reshape(n, NU).astype(float)
+        """Last step's predicted states (N+1, 12) and normalized inputs (N, 4) (copies)."""
+        return self._x_pred.astype(float), self._u_pred.astype(float)
 
 
 def step_arrays(problem: MpcProblem, x, reference, neighbour_positions, lingp):
@@ -172,6 +188,9 @@ class CLinMpcController:
         finally:
             # The loaded library stays mapped; the files are no longer needed.
             shutil.rmtree(self._dir, ignore_errors=True)
+        n = self.problem.horizon
+        # The objective reads only the references of its StepData: the other fields, made once.
+        self._no_terms = {"w": np.zeros((n, NX)), "normals": np.zeros((n, 0, 3)), "offsets_m": np.zeros((n, 0))}
 
     @property
     def horizon(self) -> int:
@@ -192,9 +211,7 @@ class CLinMpcController:
         solve_s = time.perf_counter() - t1
         x_pred, u_n = self.c_step.prediction()
         p = self.problem
-        n = p.horizon
-        data = StepData(x0=x0, x_ref=x_ref, u_ref=u_ref, w=np.zeros((n, NX)), normals=np.zeros((n, 0, 3)),
-                        offsets_m=np.zeros((n, 0)))
+        data = StepData(x0=x0, x_ref=x_ref, u_ref=u_ref, **self._no_terms)
         return ControlResult(
             u_sq=u_sq,
             success=bool(status.converged),
@@ -206,7 +223,7 @@ class CLinMpcController:
             backend=self.backend_name,
             primal_residual=float(status.primal_residual),
             dual_residual=float(status.dual_residual),
-            objective=p.objective(data, x_pred, u_n),  # uses only the references of ``data``
+            objective=p.objective(data, x_pred, u_n),
             predicted_states=x_pred,
             predicted_inputs_sq=p.u_hover_sq * (1.0 + u_n),
             t_s=float(t_s),
