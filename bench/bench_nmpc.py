@@ -5,6 +5,8 @@ on the controller's own nonlinear model (RK4) with a synthetic downwash; the upp
 follows its reference (also the neighbour prediction). A GP is fitted once to noisy samples of
 the synthetic force; LinGP (D, c) is re-linearized from it every 10 steps (10 Hz). Each
 controller flies the same scenario; wall-clock per ``step`` call, first 20 steps skipped.
+``LinMPC-LinGP (c)`` is the exported C step (``lingp fly --backend c``), built with the host's
+``cc`` (skipped with a line when there is none); the ratio line is printed against both rows.
 
 Usage:  .venv/bin/python bench/bench_nmpc.py [--steps 600] [--rti]
 """
@@ -13,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import shutil
 import time
 import warnings
 
@@ -23,6 +26,7 @@ from lingp_mpc_ros.control.nmpc import NonlinearMpcController
 from lingp_mpc_ros.control.nmpc_params import load_nmpc_params
 from lingp_mpc_ros.gp import GPConfig, fit_gp, linearize
 from lingp_mpc_ros.model import rk4_step
+from lingp_mpc_ros.onchip.host import CLinMpcController
 from lingp_mpc_ros.planning import load_planner_params, plan_swap
 
 warnings.simplefilter("ignore")
@@ -85,11 +89,17 @@ def main() -> None:
         run("MPC-LinGP (sqp)", lambda p, g: NonlinearMpcController(p, nmpc, variant="lingp"), args.steps, gp),
         run("MPC-FullGP (sqp)", lambda p, g: NonlinearMpcController(p, nmpc, variant="fullgp", force_model=g), args.steps, gp),
     ]
+    if shutil.which("cc"):
+        rows.append(run("LinMPC-LinGP (c)", lambda p, g: CLinMpcController(p), args.steps, gp))
+    else:
+        print("no cc on PATH: the LinMPC-LinGP (c) row (exported C step) is skipped")
     print(f"{'controller':24s} {'median ms':>10s} {'p95 ms':>8s} {'failures':>9s} {'rms err mm':>11s}")
     for r in rows:
         print(f"{r['name']:24s} {1e3 * r['median_s']:10.3f} {1e3 * r['p95_s']:8.3f} {r['failures']:9d} {1e3 * r['rms_err_m']:11.2f}")
     ratio = rows[2]["median_s"] / rows[0]["median_s"]
     print(f"median step time MPC-FullGP / LinMPC-LinGP = {ratio:.1f}x (issue target >= 100x)")
+    if len(rows) > 3:
+        print(f"median step time MPC-FullGP / LinMPC-LinGP (c) = {rows[2]['median_s'] / rows[3]['median_s']:.1f}x")
 
 
 if __name__ == "__main__":

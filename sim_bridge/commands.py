@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from collections import Counter
 from dataclasses import dataclass
-from typing import Optional, Union
+from typing import Mapping, Optional, Union
 
 import numpy as np
 
@@ -66,6 +66,7 @@ class CommandSanitizer:
         self.names = names
         self.u_min = np.asarray(u_min, dtype=float)
         self.u_max = np.asarray(u_max, dtype=float)
+        self._u_min_col, self._u_max_col = self.u_min[:, None], self.u_max[:, None]
         self.counts: dict[str, Counter] = {}
         self.events: list[CommandEvent] = []
         self.reset()
@@ -97,6 +98,32 @@ class CommandSanitizer:
         if np.any(u > hi):
             self._flag(i, "over_limit", u)
         return np.clip(u, lo, hi)
+
+    def motors_all_good(self, commands: Mapping[str, object]) -> Optional[np.ndarray]:
+        """(N, 4) squared rotor speeds if ``commands`` has a motor command for every drone, in
+        swarm order, each of shape (4,) and within the limits (what :meth:`motor` returns
+        unchanged, with no event); None otherwise, and the caller sanitizes one by one.
+
+        The streaming MPC case, checked with a few numpy calls for the swarm instead of a
+        few per drone.
+        """
+        if tuple(commands) != self.names:
+            return None
+        raws = []
+        for cmd in commands.values():
+            if isinstance(cmd, SetpointCommand):
+                return None
+            raws.append(cmd.rotor_speed_sq_radps2 if isinstance(cmd, MotorCommand) else cmd)
+        try:
+            u = np.array(raws, dtype=float)
+        except (TypeError, ValueError):
+            return None
+        if u.shape != (len(self.names), 4):
+            return None
+        # NaN fails both comparisons.
+        if (u >= self._u_min_col).all() and (u <= self._u_max_col).all():
+            return u
+        return None
 
     def setpoint(self, i: int, sp: SetpointCommand) -> Optional[SetpointCommand]:
         """Validated setpoint (arrays as float), or None if rejected."""

@@ -384,7 +384,13 @@ class SwarmSim:
         if unknown and self.config.on_unknown_drone == "raise":
             raise UnknownDroneError(f"commands for unknown drone(s) {list(unknown)}; the swarm has {list(self.names)}")
         t = self.time_s
-        for name, cmd in commands.items():
+        all_good = self._sanitizer.motors_all_good(commands)
+        if all_good is not None:
+            self._u_held = all_good
+            self._mode = ["motor"] * self._n
+            for fs in self._failsafes:
+                fs.command_received(t)
+        for name, cmd in commands.items() if all_good is None else ():
             i = self._index.get(name)
             if i is None:
                 continue

@@ -39,8 +39,8 @@ def reference_states(reference: np.ndarray, horizon: int, gravity_mps2: float) -
     x_ref[:, 0:3] = ref[:, 0:3]
     x_ref[:, 6:9] = ref[:, 3:6]
     if ref.shape[1] == 9:
-        acc = ref[:, 6:9]
-        x_ref[:, 3] = -acc[:, 1] / gravity_mps2
-        x_ref[:, 4] = acc[:, 0] / gravity_mps2
-        u_ref[:] = (acc[:horizon, 2] / gravity_mps2)[:, None]
+        # (roll, pitch) = (a_y / -g, a_x / g) = (-a_y / g, a_x / g) exactly; two numpy calls, as
+        # this runs every control step.
+        x_ref[:, 3:5] = ref[:, 7:5:-1] / np.array([-gravity_mps2, gravity_mps2])
+        u_ref[:] = ref[:horizon, 8:9] / gravity_mps2
     return x_ref, u_ref

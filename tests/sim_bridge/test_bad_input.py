@@ -106,3 +106,44 @@ def test_new_command_ends_hold(sim_factory):
     assert result.failsafe[0] == "hold"
     result = sim.step({"cf1": u, "cf2": u})
     assert result.failsafe[0] == "ok"
+
+
+@pytest.mark.parametrize("case", ["good", "over_limit", "nan", "negative", "bad_shape", "missing", "order",
+                                  "setpoint", "motor_command"])
+def test_swarm_motor_check_agrees_with_per_drone_sanitation(case):
+    # The one-shot check of a whole swarm's motor commands must accept exactly what the per-drone
+    # sanitizer passes unchanged and silently, and hand back the same values.
+    from sim_bridge.commands import CommandSanitizer, MotorCommand
+
+    names = ("cf1", "cf2", "cf3")
+    san = CommandSanitizer(names, np.array([0.0, 10.0, 0.0]), np.array([100.0, 100.0, 50.0]))
+    u = {"cf1": np.array([1.0, 2.0, 3.0, 100.0]), "cf2": [10.0, 20.0, 30.0, 40.0], "cf3": (0.0, 5.0, 50.0, 7.0)}
+    if case == "over_limit":
+        u["cf3"] = (0.0, 5.0, 50.1, 7.0)
+    elif case == "nan":
+        u["cf2"] = [10.0, np.nan, 30.0, 40.0]
+    elif case == "negative":
+        u["cf2"] = [9.0, 20.0, 30.0, 40.0]  # below cf2's own minimum of 10
+    elif case == "bad_shape":
+        u["cf1"] = np.ones(3)
+    elif case == "missing":
+        del u["cf3"]
+    elif case == "order":
+        u = {"cf2": u["cf2"], "cf1": u["cf1"], "cf3": u["cf3"]}
+    elif case == "setpoint":
+        u["cf1"] = SetpointCommand(np.zeros(3))
+    elif case == "motor_command":
+        u["cf1"] = MotorCommand(np.array([1.0, 2.0, 3.0, 4.0]))
+    batch = san.motors_all_good(u)
+    per_drone = []
+    for i, name in enumerate(names):
+        cmd = u.get(name)
+        raw = cmd.rotor_speed_sq_radps2 if isinstance(cmd, MotorCommand) else cmd
+        per_drone.append(None if cmd is None or isinstance(cmd, SetpointCommand) else san.motor(i, raw))
+    silent = not san.take_events() and tuple(u) == names and all(
+        p is not None and np.array_equal(p, np.ravel(np.asarray(
+            u[n].rotor_speed_sq_radps2 if isinstance(u[n], MotorCommand) else u[n], dtype=float)))
+        for p, n in zip(per_drone, names))
+    assert (batch is not None) == silent == (case in ("good", "motor_command"))
+    if batch is not None:
+        np.testing.assert_array_equal(batch, np.stack(per_drone))
