@@ -10,7 +10,10 @@ The baseline, run in the same process, is bare PyBullet: the same number of boxe
 force and one torque applied per body per step, no effect models. The printed ratio
 ``sim / bare`` separates our overhead from the machine's speed (the machine is shared).
 
-Each figure is the best of ``--repeats`` runs, since other processes share the machine.
+Each figure is the best of ``--repeats`` runs, since other processes share the machine. On a
+loaded machine wall-clock ratios still swing (bare and sim run at different moments), so the
+last column is the same ratio in process CPU time (``time.process_time``), which waiting for a
+core does not inflate.
 
 Run: ``.venv/bin/python bench/bench_sim.py [--sim-seconds 10] [--repeats 3]``
 """
@@ -50,7 +53,8 @@ def swarm_positions(n: int) -> dict[str, tuple[float, float, float]]:
     return {f"cf{i + 1}": (0.5 * (i // 2), 0.0, 1.0 + 0.4 * (i % 2)) for i in range(n)}
 
 
-def run_sim(n: int, sim_seconds: float, mode: str) -> float:
+def run_sim(n: int, sim_seconds: float, mode: str) -> tuple[float, float]:
+    """(wall-clock, CPU-time) real-time factor of the simulator."""
     starts = swarm_positions(n)
     drones = {name: {"model": "cf2x", "start_position_m": list(p)} for name, p in starts.items()}
     config = load_sim_config(overrides={**ALL_EFFECTS_ON, "drones": drones})
@@ -62,14 +66,15 @@ def run_sim(n: int, sim_seconds: float, mode: str) -> float:
             commands = {name: hover for name in starts}
         else:
             commands = {name: SetpointCommand(np.array(p)) for name, p in starts.items()}
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for _ in range(steps):
             sim.step(commands)
-        wall = time.perf_counter() - t0
-        return sim.time_s / wall
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        return sim.time_s / wall, sim.time_s / cpu
 
 
-def run_bare(n: int, sim_seconds: float, physics_hz: float = 240.0) -> float:
+def run_bare(n: int, sim_seconds: float, physics_hz: float = 240.0) -> tuple[float, float]:
+    """(wall-clock, CPU-time) real-time factor of bare PyBullet."""
     c = pb.connect(pb.DIRECT)
     try:
         pb.setGravity(0, 0, -9.81, physicsClientId=c)
@@ -81,7 +86,7 @@ def run_bare(n: int, sim_seconds: float, physics_hz: float = 240.0) -> float:
             ids.append(pb.createMultiBody(0.027, shape, basePosition=list(p), physicsClientId=c))
         force = [0.0, 0.0, 0.027 * 9.81]
         steps = int(round(sim_seconds * physics_hz))
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for _ in range(steps):
             for bid in ids:
                 pos, _ = pb.getBasePositionAndOrientation(bid, physicsClientId=c)
@@ -89,7 +94,7 @@ def run_bare(n: int, sim_seconds: float, physics_hz: float = 240.0) -> float:
                 pb.applyExternalForce(bid, -1, force, pos, pb.WORLD_FRAME, physicsClientId=c)
                 pb.applyExternalTorque(bid, -1, [0.0, 0.0, 0.0], pb.WORLD_FRAME, physicsClientId=c)
             pb.stepSimulation(physicsClientId=c)
-        return steps / physics_hz / (time.perf_counter() - t0)
+        return steps / physics_hz / (time.perf_counter() - t0), steps / physics_hz / (time.process_time() - c0)
     finally:
         pb.disconnect(physicsClientId=c)
 
@@ -100,18 +105,24 @@ def main() -> int:
     parser.add_argument("--sizes", type=int, nargs="+", default=[1, 2, 8, 16])
     parser.add_argument("--repeats", type=int, default=3, help="best of this many runs (the machine is shared)")
     args = parser.parse_args()
-    best = lambda fn, *a: max(fn(*a) for _ in range(args.repeats))  # noqa: E731
+    def best(fn, *a):
+        """Best wall and best CPU real-time factor over the repeats."""
+        runs = [fn(*a) for _ in range(args.repeats)]
+        return max(r[0] for r in runs), max(r[1] for r in runs)
+
     targets = {2: 50.0, 16: 5.0}
     print(f"real-time factor, all effects on, physics 240 Hz, control 120 Hz, {args.sim_seconds:g} s simulated, "
           f"best of {args.repeats}")
-    print(f"{'drones':>6} {'bare pybullet':>14} {'sim motor':>10} {'sim pid':>9} {'motor/bare':>11} {'target':>7}")
+    print(f"{'drones':>6} {'bare pybullet':>14} {'sim motor':>10} {'sim pid':>9} {'motor/bare':>11} {'target':>7} "
+          f"{'cpu motor/bare':>14}")
     for n in args.sizes:
-        bare = best(run_bare, n, args.sim_seconds)
-        motor = best(run_sim, n, args.sim_seconds, "motor")
-        pid = best(run_sim, n, args.sim_seconds, "pid")
+        bare, bare_cpu = best(run_bare, n, args.sim_seconds)
+        motor, motor_cpu = best(run_sim, n, args.sim_seconds, "motor")
+        pid, _ = best(run_sim, n, args.sim_seconds, "pid")
         target = targets.get(n)
         verdict = "" if target is None else (f">={target:g} " + ("ok" if motor >= target else "MISSED"))
-        print(f"{n:>6} {bare:>13.1f}x {motor:>9.1f}x {pid:>8.1f}x {motor / bare:>11.3f} {verdict:>7}")
+        print(f"{n:>6} {bare:>13.1f}x {motor:>9.1f}x {pid:>8.1f}x {motor / bare:>11.3f} {verdict:>7} "
+              f"{motor_cpu / bare_cpu:>14.3f}")
     return 0
 
 
