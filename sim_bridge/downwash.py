@@ -120,7 +120,7 @@ class DownwashModel:
         self._paper = params.preset == "paper"
         self._gain_rows = self._gain_ij.tolist()
         # Few drones: the pairs one by one in Python floats beat the (N, N) arrays, whose cost is
-        # a dozen numpy calls whatever N is (measured crossover ~5 drones, bench/bench_sim.py).
+        # a dozen numpy calls whatever N is (measured: 3 vs 32 us at 2 drones, even at 5-6).
         self._by_pair = not self._paper and mass.size <= SCALAR_PAIRS_MAX_DRONES
 
     def pair_forces_z_n(self, positions_m: np.ndarray) -> np.ndarray:

@@ -318,9 +318,8 @@ class SwarmSim:
         for bid in self._body_ids:
             p, q = pb.getBasePositionAndOrientation(bid, physicsClientId=c)
             v, w = pb.getBaseVelocity(bid, physicsClientId=c)
-            # PyBullet's rotation matrix per body costs less than computing it in numpy from the
-            # quaternions (measured, 2 and 16 drones). One flat list and one conversion for the
-            # swarm (np.fromiter: no shape discovery, a fresh array as state() needs).
+            # One flat list and one conversion for the swarm (np.fromiter: no shape discovery,
+            # and a fresh array, as state() needs).
             flat += p + q + v + w + pb.getMatrixFromQuaternion(q, physicsClientId=c)
         table = np.fromiter(flat, float, len(flat)).reshape(self._n, 22)
         self._table = table
