@@ -103,3 +103,12 @@
       attitude_kp_per_s: [8.0, 8.0, 3.0]
       rate_kp_per_s: [30.0, 30.0, 10.0]
       rate_ki_per_s2: [0.0, 0.0, 0.0]
+
+    onboard_tracking:              # full-state tracking (Mellinger-like) for cmd_full_state (sim_bridge/onboard_tracking.py)
+      position_kp_per_s2: [12.0, 12.0, 30.0]
+      position_ki_per_s3: [0.0, 0.0, 0.0]
+      position_integral_limit_m_s: [0.2, 0.2, 0.2]
+      velocity_kd_per_s: [6.0, 6.0, 12.0]
+      max_tilt_rad: 0.5
+      attitude_kr_per_s2: [240.0, 240.0, 30.0]
+      rate_kw_per_s: [30.0, 30.0, 10.0]

@@ -1,7 +1,9 @@
 """Per-drone commands and their sanitation (bad input is counted per drone with a reason).
 
-A drone is flown either by squared rotor speeds (:class:`MotorCommand`) or by a setpoint
-(:class:`SetpointCommand`) that the onboard PID tracks. A plain array of 4 values is
+A drone is flown either by squared rotor speeds (:class:`MotorCommand`), by a setpoint
+(:class:`SetpointCommand`) that the onboard PID tracks, or by a full-state setpoint
+(:class:`FullStateCommand`, Crazyswarm2's ``cmd_full_state``) that the onboard tracking
+controller (:mod:`sim_bridge.onboard_tracking`) tracks. A plain array of 4 values is
 accepted as a motor command.
 
 Motor-command rules (reasons as counted):
@@ -11,13 +13,13 @@ Motor-command rules (reasons as counted):
 ``bad_shape``   not 4 values: rejected;
 ``negative``    entries < 0: clamped to the minimum rotor speed squared;
 ``over_limit``  entries > w_max^2: clamped to w_max^2.
-Setpoints with NaN/inf or wrong shapes are rejected as ``non_finite_setpoint`` / ``bad_shape``.
+Setpoints and full-state setpoints with NaN/inf or wrong shapes are rejected as ``non_finite_setpoint`` / ``bad_shape``.
 """
 
 from __future__ import annotations
 
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Optional, Union
 
 import numpy as np
@@ -39,7 +41,28 @@ class SetpointCommand:
     yaw_rad: float = 0.0
 
 
-Command = Union[MotorCommand, SetpointCommand, np.ndarray, list, tuple]
+@dataclass(frozen=True)
+class FullStateCommand:
+    """A full-state setpoint (world frame): what Crazyswarm2's ``FullState`` carries, in SI.
+
+    Attributes
+    ----------
+    position_m, velocity_mps, acceleration_mps2
+        (3,) each, world frame; the acceleration excludes gravity (0 at hover).
+    yaw_rad
+        Heading setpoint (rad).
+    angular_velocity_body_radps
+        (3,) body-rate setpoint (rad/s, body frame).
+    """
+
+    position_m: np.ndarray
+    velocity_mps: np.ndarray
+    acceleration_mps2: np.ndarray
+    yaw_rad: float = 0.0
+    angular_velocity_body_radps: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+
+Command = Union[MotorCommand, SetpointCommand, FullStateCommand, np.ndarray, list, tuple]
 
 
 @dataclass(frozen=True)
@@ -114,6 +137,24 @@ class CommandSanitizer:
             self._flag(i, "non_finite_setpoint", np.concatenate([pos, vel, [yaw]]))
             return None
         return SetpointCommand(pos, vel, yaw)
+
+    def full_state(self, i: int, sp: FullStateCommand) -> Optional[FullStateCommand]:
+        """Validated full-state setpoint (arrays as float), or None if rejected."""
+        try:
+            vectors = [np.asarray(v, dtype=float).ravel() for v in
+                       (sp.position_m, sp.velocity_mps, sp.acceleration_mps2, sp.angular_velocity_body_radps)]
+            yaw = float(sp.yaw_rad)
+        except (TypeError, ValueError):
+            self._flag(i, "bad_shape", np.array([], dtype=float))
+            return None
+        flat = np.concatenate(vectors + [[yaw]])
+        if any(v.shape != (3,) for v in vectors):
+            self._flag(i, "bad_shape", flat)
+            return None
+        if not np.all(np.isfinite(flat)):
+            self._flag(i, "non_finite_setpoint", flat)
+            return None
+        return FullStateCommand(vectors[0], vectors[1], vectors[2], yaw, vectors[3])
 
     def take_events(self) -> tuple[CommandEvent, ...]:
         """Events since the last call (the node turns them into throttled warnings)."""

@@ -281,6 +281,23 @@ class PidGains:
 
 
 @dataclass(frozen=True)
+class TrackingGains:
+    """Gains of the onboard full-state tracking controller (:mod:`sim_bridge.onboard_tracking`), per axis (x, y, z).
+
+    Accelerations per metre, per m/s and per rad (SI; the firmware's Mellinger gains are in N and
+    N m: divide those by the mass or the inertia to compare).
+    """
+
+    position_kp_per_s2: tuple[float, float, float] = (12.0, 12.0, 30.0)
+    position_ki_per_s3: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    position_integral_limit_m_s: tuple[float, float, float] = (0.2, 0.2, 0.2)
+    velocity_kd_per_s: tuple[float, float, float] = (6.0, 6.0, 12.0)
+    max_tilt_rad: float = 0.5
+    attitude_kr_per_s2: tuple[float, float, float] = (240.0, 240.0, 30.0)
+    rate_kw_per_s: tuple[float, float, float] = (30.0, 30.0, 10.0)
+
+
+@dataclass(frozen=True)
 class SimConfig:
     """Everything :class:`sim_bridge.swarm_sim.SwarmSim` needs."""
 
@@ -294,6 +311,7 @@ class SimConfig:
     onboard_estimate: EstimateParams = field(default_factory=EstimateParams)
     failsafe: FailsafeParams = field(default_factory=FailsafeParams)
     onboard_pid: PidGains = field(default_factory=PidGains)
+    onboard_tracking: TrackingGains = field(default_factory=TrackingGains)
 
     @property
     def physics_dt_s(self) -> float:

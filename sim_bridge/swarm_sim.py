@@ -30,7 +30,7 @@ import numpy as np
 
 from lingp_mpc_ros.rotation import quaternion_multiply, rpy_to_quaternion
 
-from sim_bridge.commands import CommandEvent, CommandSanitizer, MotorCommand, SetpointCommand
+from sim_bridge.commands import CommandEvent, CommandSanitizer, FullStateCommand, MotorCommand, SetpointCommand
 from sim_bridge.config import GRAVITY_MPS2, SimConfig
 from sim_bridge.downwash import DownwashModel
 from sim_bridge.effects import thrust_factor
@@ -38,6 +38,7 @@ from sim_bridge.errors import SimBridgeError
 from sim_bridge.failsafe import CUT, HOLD, IDLE, LANDING, Failsafe
 from sim_bridge.mocap import MocapSample, MocapStream
 from sim_bridge.onboard_pid import OnboardPid
+from sim_bridge.onboard_tracking import OnboardTracking
 from sim_bridge.noise import NormalBlocks
 from sim_bridge.pybullet_quiet import pybullet as pb
 from sim_bridge.rotors import mixer_matrix, motor_lag_gain, rotor_positions_body_m
@@ -164,6 +165,7 @@ class SwarmSim:
         self._sanitizer = CommandSanitizer(self.names, self._w_min ** 2, self._w_max ** 2)
         self._failsafes = [Failsafe(config.failsafe) for _ in self.names]
         self._pids = [OnboardPid(config.onboard_pid, q, config.control_dt_s) for q in params]
+        self._trackers = [OnboardTracking(config.onboard_tracking, q, config.control_dt_s) for q in params]
         self._mocap = MocapStream(config.mocap, self.names, config.physics_rate_hz)
         self._dt = config.physics_dt_s
         self.reset()
@@ -293,15 +295,16 @@ class SwarmSim:
         self._w_cmd = self._w.copy()
         self._u_held = self._w ** 2
         self._mode = ["motor"] * self._n
-        self._setpoints: list[Optional[SetpointCommand]] = [None] * self._n
+        self._setpoints: list[Optional[SetpointCommand | FullStateCommand]] = [None] * self._n
         self._sanitizer.reset()
         for fs in self._failsafes:
             fs.reset()
             if scenario.hover_start:
                 # An airborne start behaves as if commands had been streaming (timeout armed).
                 fs.command_received(0.0)
-        for pid in self._pids:
+        for pid, tracker in zip(self._pids, self._trackers):
             pid.reset()
+            tracker.reset()
         self._step_count = 0
         self._read_state()
         self._pending_mocap = self._mocap.on_physics_step(0, self._pos, self._quat)
@@ -383,11 +386,14 @@ class SwarmSim:
             i = self._index.get(name)
             if i is None:
                 continue
-            if isinstance(cmd, SetpointCommand):
-                sp = self._sanitizer.setpoint(i, cmd)
+            if isinstance(cmd, (SetpointCommand, FullStateCommand)):
+                full = isinstance(cmd, FullStateCommand)
+                sp = self._sanitizer.full_state(i, cmd) if full else self._sanitizer.setpoint(i, cmd)
                 if sp is not None:
+                    if full != (self._mode[i] == "full_state"):
+                        self._trackers[i].reset()
                     self._setpoints[i] = sp
-                    self._mode[i] = "setpoint"
+                    self._mode[i] = "full_state" if full else "setpoint"
                     self._failsafes[i].command_received(t)
             else:
                 raw = cmd.rotor_speed_sq_radps2 if isinstance(cmd, MotorCommand) else cmd
@@ -453,6 +459,10 @@ class SwarmSim:
                     x_est = self._estimate.x
                 sp = self._setpoints[i]
                 u[i] = self._pids[i].step(x_est[i], sp.position_m, sp.velocity_mps, sp.yaw_rad).rotor_speed_sq_radps2
+            elif self._mode[i] == "full_state":
+                if x_est is None:
+                    x_est = self._estimate.x
+                u[i] = self._trackers[i].step(x_est[i], self._setpoints[i])
             else:
                 u[i] = self._u_held[i]
         return np.minimum(np.maximum(u, self._u_min_col), self._u_max_col)
