@@ -11,6 +11,13 @@ Roles: ``recorder``, ``sim_bridge`` (lockstep over every drone), ``gp_force_esti
 namespace: in the pair ``swap`` LinMPC(-LinGP) on the lower drone, the one under the downwash,
 and the onboard PID on the upper one; in a swarm scenario LinMPC(-LinGP) on every drone) and
 ``mission``.
+
+Interfaces (``interface``): ``native`` (the bridge's /cfN/odom in, cmd_motors and our
+PositionSetpoint out) or ``crazyswarm2`` (exactly Crazyswarm2's and the motion capture's topics
+and types between the graph and the drones: /poses in, cmd_full_state and Crazyswarm2's
+cmd_position out; every controller republishes its mocap-derived state as /cfN/odom for the
+rest of the graph, see :mod:`lingp_mpc_ros.nodes.mpc_controller`). Against real Crazyflies the
+``sim_bridge`` role is left out (launch/graph.launch.py ``sim:=false``).
 """
 
 from __future__ import annotations
@@ -58,6 +65,16 @@ class NodeSpec:
 #: them all as ``controllers``).
 CONTROLLER_ROLE_PREFIX = "controller_"
 
+#: The graph's choices of what it speaks to the drones (see the module docstring).
+INTERFACES = ("native", "crazyswarm2")
+
+#: Per role, the parameters the crazyswarm2 interface sets (on top of each node's file).
+_CRAZYSWARM2_PARAMS = {
+    "sim_bridge": {"interface": "crazyswarm2"},
+    "gp_force_estimator": {"command_topic": "mpc_motors"},
+    "mission": {"answer_topics": ["cmd_full_state", "cmd_position"]},
+}
+
 
 def controller_role(drone: str) -> str:
     """The role of ``drone``'s ``mpc_controller`` node."""
@@ -69,7 +86,8 @@ def is_controller_role(role: str) -> bool:
 
 
 def swarm_graph(bag: Any, scenario: str = "swap", preset: Any = "realistic", seed: Any = 0, dz_m: Any = None,
-                overrides: Optional[Mapping[str, Mapping[str, Any]]] = None) -> dict[str, NodeSpec]:
+                overrides: Optional[Mapping[str, Mapping[str, Any]]] = None,
+                interface: str = "native") -> dict[str, NodeSpec]:
     """Role -> node of the experiment of ``scenario`` (see the module docstring).
 
     Parameters
@@ -86,6 +104,8 @@ def swarm_graph(bag: Any, scenario: str = "swap", preset: Any = "realistic", see
         The simulator's downwash preset and seed; the scenario's height step (m; None: planner.yaml's).
     overrides
         Role -> parameters set on top (e.g. a test's shorter mission).
+    interface
+        ``native`` or ``crazyswarm2`` (the module docstring).
     """
     from lingp_mpc_ros.experiments.plans import scenario_plan
     from lingp_mpc_ros.planning import load_planner_params
@@ -94,6 +114,8 @@ def swarm_graph(bag: Any, scenario: str = "swap", preset: Any = "realistic", see
 
     if scenario not in SCENARIOS:
         raise ParameterError(f"swarm_graph: scenario={scenario!r}: expected one of {SCENARIOS}")
+    if interface not in INTERFACES:
+        raise ParameterError(f"swarm_graph: interface={interface!r}: expected one of {INTERFACES}")
     if scenario == "swap":
         fly = load_fly_params()
         drones: tuple[str, ...] = (fly.lower_drone, fly.upper_drone)
@@ -121,6 +143,10 @@ def swarm_graph(bag: Any, scenario: str = "swap", preset: Any = "realistic", see
         "mission": NodeSpec("mission", ("nodes.yaml",), {"scenario": scenario,
                                                          **({dz_param: dz_m} if dz_m is not None else {})}),
     }
+    if interface == "crazyswarm2":
+        for role in graph:
+            extra = {"interface": "crazyswarm2"} if is_controller_role(role) else _CRAZYSWARM2_PARAMS.get(role, {})
+            graph[role] = graph[role].with_params(**extra)
     for role, params in (overrides or {}).items():
         if role not in graph:
             raise ParameterError(f"swarm_graph: overrides for role {role!r}: expected one of {sorted(graph)}")

@@ -8,6 +8,8 @@
                                   # its drones, each of its vehicle type, at the scenario's start
     # The physics, control and mocap rates are the graph's: params/timing.yaml.
     seed: 0                       # seed of every random draw of the simulator
+    interface: native             # native: /cfN/odom, cmd_motors, our PositionSetpoint | crazyswarm2: exactly Crazyswarm2's
+                                  # and the mocap's topics and types (/poses, cmd_full_state, cmd_position; bridge_node.py)
     mode: lockstep                # lockstep: step when every gated drone answered the tick | realtime: wall clock
     lockstep_timeout_s: 0.5       # lockstep: wall time to wait for the answers before stepping anyway (counted)
     lockstep_drones: [""]         # drones whose answer (cmd_motors or cmd_position stamped with the tick) gates a step;

@@ -13,6 +13,12 @@
     neighbour_wait_s: 0.2      # wall time to wait for the neighbours' odometry of the previous tick before going on
     startup_wait_s: 5.0        # first answer: wall time to wait for the first LinGP and the neighbours' references
     cpus: ""                   # cores this process may run on, taskset style ("1", "0,1"); "" = any
+    interface: native          # native (/cfN/odom in, cmd_motors / our cmd_position out) | crazyswarm2 (/poses in,
+                               # cmd_full_state / Crazyswarm2's cmd_position out; nodes/mpc_controller.py)
+    full_state_lead_steps: 2   # crazyswarm2: cmd_full_state is the MPC's plan this many periods ahead (the mocap latency)
+    mocap_alpha: 0.6           # crazyswarm2: state from /poses, alpha-beta filter gains (roles/mocap_state.py)
+    mocap_beta: 0.25
+    mocap_max_gap_s: 0.1       # a longer gap between poses restarts the filter
 /linearizer:
   ros__parameters:
     drones: [cf1, cf2]         # every drone whose position enters a relative position
@@ -25,6 +31,7 @@
     drones: [cf1, cf2]         # drones whose odometry, commands and poses are collected
     vehicles: [""]             # as /linearizer: one GP component per type pair ([""] = one shared "*" component)
     initial_model: ""          # .npz model to publish at start ("" = none until the first refit)
+    command_topic: cmd_motors  # /cfN/<this>: the rotor commands that give f_u (crazyswarm2 interface: mpc_motors, the MPC's plan)
     refit_period_s: 0.0        # sim time between automatic refits (0 = only on /gp/refit)
     refit_data_wait_s: 10.0    # a /gp/refit up to until_s waits at most this long (wall s) for the streams to be read that far
     callback_batch_period_s: 0.02  # off the lockstep's critical path: wake at most this often (wall s), take all that arrived (0 = every message)
@@ -39,6 +46,7 @@
     refit_after_collect: true  # call /gp/refit after a collect phase and wait for the model
     recorder_node: recorder    # wait (up to recorder_wait_s) until this node records every topic ("" = do not wait)
     recorder_wait_s: 30.0
+    answer_topics: [cmd_motors, cmd_position]  # /cfN/<these> every controller publishes (crazyswarm2: cmd_full_state, cmd_position)
     callback_batch_period_s: 0.02  # as /mpc_controller
     niceness: 10
     cpus: ""

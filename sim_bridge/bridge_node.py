@@ -9,6 +9,20 @@ the simulated mocap, stamped with the capture time, with its noise, latency and 
 while others get motor commands. Services ``/sim/reset`` (ResetSimulation) and
 ``/sim/pause`` (std_srvs/SetBool).
 
+Interfaces (``interface``): ``native`` as above; ``crazyswarm2`` serves exactly what Crazyswarm2
+and motion_capture_tracking serve, so the same graph flies the simulator and real Crazyflies:
+it publishes ``/poses`` (motion_capture_tracking_interfaces/NamedPoseArray, sensor-data QoS, one
+frame per control period: each drone's newest mocap sample, stamped with its capture time) and
+``/cfN/pose`` (PoseStamped), no ``/cfN/odom`` (Crazyswarm2 publishes none unless configured; the
+controllers derive the state from mocap), and subscribes ``/cfN/cmd_full_state``
+(crazyflie_interfaces/FullState, flown by the onboard tracking controller,
+:mod:`sim_bridge.onboard_tracking`) and ``/cfN/cmd_position`` (crazyflie_interfaces/Position, flown
+by the onboard PID). ``/clock`` and ``/cfN/sim_status`` stay: the simulator's time and truth, which
+a real system does not have (on hardware the nodes run on the wall clock). In lockstep a command
+answers the tick whose ``/poses`` stamp it carries; until every gated drone has answered once,
+the tick's ``/poses`` is re-sent every ``POSES_RESEND_S`` (best effort: a late subscriber would
+miss it).
+
 Modes: ``lockstep`` publishes the state of tick k and steps once every gated drone has
 answered with a command (motor command or setpoint) stamped at (or after) tick k's time,
 or after ``lockstep_timeout_s`` of wall time (counted per drone and reported). Drones
@@ -35,6 +49,7 @@ from lingp_mpc_msgs.msg import PositionSetpoint, VehicleStatus
 from lingp_mpc_msgs.srv import ResetSimulation
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
+from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from lingp_mpc_ros.nodes.common import LOCKSTEP_QOS
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool
@@ -43,14 +58,19 @@ from lingp_mpc_ros.interfaces import (
     fill_ros_message, motor_command_from_msg, odometry_bytes, pose_bytes, position_setpoint_from_msg,
 )
 from lingp_mpc_ros.interfaces.cdr_state import encode_clock
-from lingp_mpc_ros.interfaces.fields import header, seconds_to_ns
+from lingp_mpc_ros.interfaces.fields import header, seconds_to_ns, stamp_from_header
+from lingp_mpc_ros.rotation import quaternion_to_rpy
 from lingp_mpc_ros.nodes.common import declare_parameters, run_node
 from lingp_mpc_ros.errors import ParameterError
-from sim_bridge.commands import MotorCommand, SetpointCommand
+from sim_bridge.commands import FullStateCommand, MotorCommand, SetpointCommand
 from sim_bridge.config import load_sim_config
+from sim_bridge.mocap import MocapSample
 from sim_bridge.swarm_sim import Scenario, StepResult, SwarmSim
 
 MODES = ("lockstep", "realtime")
+INTERFACES = ("native", "crazyswarm2")
+#: crazyswarm2 lockstep: until every gated drone answered once, re-send the tick's /poses this often (wall s).
+POSES_RESEND_S = 0.2
 LOCKSTEP_POLL_S = 0.01
 PRESETS = ("", "paper", "realistic")
 
@@ -81,6 +101,9 @@ class SimBridge(Node):
         self._rtf = float(p["real_time_factor"])
         self._throttle_s = float(p["warn_throttle_s"])
         self._hover_start = bool(p["hover_start"])
+        self._interface = str(p["interface"])
+        if self._interface not in INTERFACES:
+            raise ParameterError(f"sim_bridge: parameter interface={self._interface!r}: expected one of {INTERFACES}")
         if self._mode not in MODES:
             raise ParameterError(f"sim_bridge: parameter mode={self._mode!r}: expected one of {MODES}")
         if preset not in PRESETS:
@@ -104,11 +127,27 @@ class SimBridge(Node):
         # the recorder) must still get it; their first answers are latched for the same reason.
         self._clock_pub = self.create_publisher(Clock, "/clock", LOCKSTEP_QOS)
         self._pose_pubs = {n: self.create_publisher(PoseStamped, f"/{n}/pose", LOCKSTEP_QOS) for n in self.names}
-        self._odom_pubs = {n: self.create_publisher(Odometry, f"/{n}/odom", LOCKSTEP_QOS) for n in self.names}
         self._status_pubs = {n: self.create_publisher(VehicleStatus, f"/{n}/sim_status", LOCKSTEP_QOS) for n in self.names}
-        for n in self.names:
-            self.create_subscription(MotorCommandMsg, f"/{n}/cmd_motors", lambda m, n=n: self._on_motors(n, m), LOCKSTEP_QOS)
-            self.create_subscription(PositionSetpoint, f"/{n}/cmd_position", lambda m, n=n: self._on_setpoint(n, m), LOCKSTEP_QOS)
+        self._odom_pubs: dict = {}
+        self._poses_pub = None
+        if self._interface == "native":
+            self._odom_pubs = {n: self.create_publisher(Odometry, f"/{n}/odom", LOCKSTEP_QOS) for n in self.names}
+            for n in self.names:
+                self.create_subscription(MotorCommandMsg, f"/{n}/cmd_motors", lambda m, n=n: self._on_motors(n, m), LOCKSTEP_QOS)
+                self.create_subscription(PositionSetpoint, f"/{n}/cmd_position", lambda m, n=n: self._on_setpoint(n, m),
+                                         LOCKSTEP_QOS)
+        else:
+            from crazyflie_interfaces.msg import FullState, Position
+            from motion_capture_tracking_interfaces.msg import NamedPose, NamedPoseArray
+
+            self._poses_pub = self.create_publisher(NamedPoseArray, "/poses", qos_profile_sensor_data)
+            self._poses_msg, self._named_pose = NamedPoseArray, NamedPose
+            system_default = QoSProfile(depth=10)  # Crazyswarm2's server subscribes with the system defaults
+            for n in self.names:
+                self.create_subscription(FullState, f"/{n}/cmd_full_state", lambda m, n=n: self._on_full_state(n, m),
+                                         system_default)
+                self.create_subscription(Position, f"/{n}/cmd_position", lambda m, n=n: self._on_cs2_position(n, m),
+                                         system_default)
         self.create_service(ResetSimulation, "/sim/reset", self._on_reset)
         self.create_service(SetBool, "/sim/pause", self._on_pause)
 
@@ -135,7 +174,13 @@ class SimBridge(Node):
         self._timeouts = Counter()
         self._last_warning: dict[tuple[str, str], float] = {}
         self._tick_wall_s = time.monotonic()
-        self._publish_state(states.t_s, states, states, mocap=(), result=None)
+        self._poses_sent_wall_s = self._tick_wall_s
+        self._awaited_ns = self._tick_ns()
+        # crazyswarm2: the mocap sees the drones at rest at t = 0 (the simulated stream starts with the first step).
+        first = () if self._poses_pub is None else tuple(
+            MocapSample(n, states.t_s, states.t_s, states.position_m[i], states.quaternion_xyzw[i])
+            for i, n in enumerate(self.names))
+        self._publish_state(states.t_s, states, states, mocap=first, result=None)
 
     @property
     def gated_drones(self) -> tuple[str, ...]:
@@ -162,6 +207,27 @@ class SimBridge(Node):
         if self._mode == "lockstep" and name in self._gated_fixed:
             self._lockstep_poll()
 
+    def _on_full_state(self, name: str, msg) -> None:
+        p, q = msg.pose.position, msg.pose.orientation
+        yaw = quaternion_to_rpy(np.array([q.x, q.y, q.z, q.w]))[2] if (q.x or q.y or q.z or q.w) else 0.0
+        tw, acc = msg.twist, msg.acc
+        self._on_command(name, stamp_from_header(msg), FullStateCommand(
+            np.array([p.x, p.y, p.z]), np.array([tw.linear.x, tw.linear.y, tw.linear.z]),
+            np.array([acc.x, acc.y, acc.z]), float(yaw), np.array([tw.angular.x, tw.angular.y, tw.angular.z])))
+
+    def _on_cs2_position(self, name: str, msg) -> None:
+        # Crazyswarm2's Position carries yaw in degrees (cflib's send_position_setpoint).
+        self._on_command(name, stamp_from_header(msg),
+                         SetpointCommand(np.array([msg.x, msg.y, msg.z]), np.zeros(3), float(np.radians(msg.yaw))))
+
+    def _on_command(self, name: str, stamp_s: float, command) -> None:
+        """A crazyswarm2 setpoint answering the tick ``stamp_s`` (s); every drone that sends one is gated."""
+        self._pending[name] = command
+        self._motor_drones.add(name)
+        self._answered_ns[name] = seconds_to_ns(stamp_s)
+        if self._mode == "lockstep":
+            self._lockstep_poll()
+
     # ------------------------------------------------------------------ steps
     def _lockstep_poll_timer(self) -> None:
         if self.gated_drones:
@@ -175,12 +241,15 @@ class SimBridge(Node):
     def _lockstep_poll(self) -> None:
         if self._paused:
             return
-        tick = self._tick_ns()
+        tick = self._awaited_ns
         waiting = [n for n in self.gated_drones if self._answered_ns.get(n, -1) < tick]
         if waiting:
             # A listed drone whose controller has never answered is still starting up: wait
             # for it without a timeout, so that a run starts at the same tick every time.
             if any(n not in self._answered_ns for n in waiting):
+                if self._poses_pub is not None and time.monotonic() - self._poses_sent_wall_s > POSES_RESEND_S:
+                    self._poses_sent_wall_s = time.monotonic()
+                    self._poses_pub.publish(self._last_poses)
                 return
             if time.monotonic() - self._tick_wall_s < self._lockstep_timeout_s:
                 return
@@ -207,13 +276,39 @@ class SimBridge(Node):
         # The state stream goes out serialized (interfaces.cdr_state): building rclpy's message
         # objects would cost more than the rest of the publish.
         self._clock_pub.publish(encode_clock(t_s))
-        for i, n in enumerate(self.names):
+        if self._poses_pub is None:
+            self._awaited_ns = seconds_to_ns(t_s)  # crazyswarm2: the stamp of the period's /poses, if any
+        for i, n in enumerate(self._odom_pubs):  # native only: built in self.names order
             self._odom_pubs[n].publish(odometry_bytes(t_s, n, estimates.position_m[i], estimates.quaternion_xyzw[i],
                                                       estimates.velocity_mps[i], estimates.angular_velocity_body_radps[i]))
+        if self._poses_pub is not None:
+            self._publish_poses(mocap)
         for sample in mocap:
             self._pose_pubs[sample.drone].publish(pose_bytes(sample.stamp_s, sample.position_m, sample.quaternion_xyzw))
         for i, n in enumerate(self.names):
             self._status_pubs[n].publish(self._status(n, i, t_s, result))
+
+    def _publish_poses(self, mocap) -> None:
+        """One /poses frame of the period: each drone's newest sample, stamped with the newest capture time."""
+        newest: dict[str, MocapSample] = {}
+        for sample in mocap:
+            if sample.drone not in newest or sample.stamp_s >= newest[sample.drone].stamp_s:
+                newest[sample.drone] = sample
+        if not newest:
+            return  # nothing seen this period: no frame, and the lockstep times out on whoever waits for one
+        stamp_s = max(s.stamp_s for s in newest.values())
+        msg = self._poses_msg()
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(seconds_to_ns(stamp_s), 1_000_000_000)
+        msg.header.frame_id = "world"
+        for sample in newest.values():
+            pose = self._named_pose(name=sample.drone)
+            pose.pose.position.x, pose.pose.position.y, pose.pose.position.z = (float(v) for v in sample.position_m)
+            o = pose.pose.orientation
+            o.x, o.y, o.z, o.w = (float(v) for v in sample.quaternion_xyzw)
+            msg.poses.append(pose)
+        self._awaited_ns = seconds_to_ns(stamp_s)
+        self._last_poses = msg
+        self._poses_pub.publish(msg)
 
     def _status(self, name: str, i: int, t_s: float, result: StepResult | None) -> VehicleStatus:
         msg = fill_ros_message(VehicleStatus(), {"header": header(t_s, "world"), "drone": name})
@@ -261,7 +356,7 @@ class SimBridge(Node):
     def _warn_unknown_drones(self) -> None:
         for topic, _ in self.get_topic_names_and_types():
             parts = topic.split("/")
-            if len(parts) == 3 and parts[2] in ("cmd_motors", "cmd_position") and parts[1] not in self.names:
+            if len(parts) == 3 and parts[2] in ("cmd_motors", "cmd_position", "cmd_full_state") and parts[1] not in self.names:
                 self._warn(parts[1], "unknown", f"commands published on {topic}, but the swarm is {list(self.names)}; ignored")
 
     def close(self) -> None:

@@ -34,6 +34,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         help="the pair swap (default) or a swarm scenario of params/planner.yaml")
     parser.add_argument("--preset", choices=["paper", "realistic"], default="realistic", help="downwash model of the simulator")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--interface", choices=["native", "crazyswarm2"], default="native",
+                        help="what the graph speaks to the drones: our topics, or Crazyswarm2's and the mocap's (README 'On real Crazyflies')")
     parser.add_argument("--dz", type=float, default=None,
                         help="height step of the scenario [m] (default: params/planner.yaml swap.dz_m or scenarios.<name>.dz_m)")
     parser.add_argument("--out", default="runs", help="parent folder of the run folder")
@@ -57,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
         env["ROS_DOMAIN_ID"] = str(1 + os.getpid() % 100)  # keep concurrent demos apart
     started = time.monotonic()
     print(f"lingp demo: run folder {run_dir} (logs in {run_dir / 'logs'})", flush=True)
-    graph = swarm_graph(str(bag), args.scenario, args.preset, args.seed, dz_m)
+    graph = swarm_graph(str(bag), args.scenario, args.preset, args.seed, dz_m, interface=args.interface)
     drones = list(graph["sim_bridge"].params["lockstep_drones"])
     nodes = process_args(graph, params_dir())
     mission_exe, mission_args = nodes.pop("mission")

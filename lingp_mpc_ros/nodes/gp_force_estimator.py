@@ -1,6 +1,7 @@
 """The ``gp_force_estimator`` node: interaction-force samples from the live graph, and the GP.
 
-Thin: ``/cfN/odom``, ``/cfN/cmd_motors`` and ``/cfN/pose`` of every drone ->
+Thin: ``/cfN/odom``, ``/cfN/cmd_motors`` (``command_topic``; ``mpc_motors``, the MPC's planned input,
+in the crazyswarm2 interface) and ``/cfN/pose`` of every drone ->
 :class:`~lingp_mpc_ros.roles.force_estimator.ForceEstimatorCore` (the in-process core: f_a = m dv/dt
 - m g - R f_u against d = p_neighbour - p_self of every other drone, so rows have K = n - 1
 neighbours) -> the force model f = sum over neighbours of g_(type self, type neighbour)(d),
@@ -63,6 +64,7 @@ class GpForceEstimatorNode(Node):
         self.drones = [d for d in p["drones"] if d]
         vehicle_types = vehicle_types_parameter("gp_force_estimator", self.drones, p["vehicles"])
         initial_model = str(p["initial_model"])
+        command_topic = str(p["command_topic"])
         self.refit_period_s = float(p["refit_period_s"])
         self.refit_data_wait_s = float(p["refit_data_wait_s"])
         self.background = background_settings(p)
@@ -89,7 +91,8 @@ class GpForceEstimatorNode(Node):
         for d in self.drones:
             # The 100 Hz state stream arrives serialized and is read by interfaces.cdr_state.
             self.create_subscription(Odometry, f"/{d}/odom", lambda m, d=d: self._on_odom(d, m), LOCKSTEP_QOS, raw=True)
-            self.create_subscription(MotorCommand, f"/{d}/cmd_motors", lambda m, d=d: self._on_command(d, m), LOCKSTEP_QOS)
+            self.create_subscription(MotorCommand, f"/{d}/{command_topic}", lambda m, d=d: self._on_command(d, m),
+                                     LOCKSTEP_QOS)
             self.create_subscription(PoseStamped, f"/{d}/pose", lambda m, d=d: self._on_pose(d, m), LOCKSTEP_QOS, raw=True)
         # The refit may fit for seconds, after waiting for the data: its service runs on a thread
         # of its own while the data callbacks go on (the package's concurrency model, nodes.common).

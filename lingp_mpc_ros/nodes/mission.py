@@ -66,6 +66,7 @@ class MissionNode(Node):
         self.refit_after_collect = bool(params["refit_after_collect"])
         self.recorder_node = str(params["recorder_node"])
         self.recorder_wait_s = float(params["recorder_wait_s"])
+        self.answer_topics = tuple(t for t in params["answer_topics"] if t)
         self.background = background_settings(params)
         if not self.phases:
             raise ParameterError("mission: parameter phases is empty; expected e.g. ['collect', 'swap:linmpc']")
@@ -161,7 +162,7 @@ class MissionNode(Node):
         # drones' answer topics (their controllers are up) must be among those seen.
         published = {t for t, _ in self.get_topic_names_and_types()
                      if t not in INFRASTRUCTURE_TOPICS and self.get_publishers_info_by_topic(t)}
-        expected = {f"/{d}/{name}" for d in self.drones for name in ("odom", "cmd_motors", "cmd_position")}
+        expected = {f"/{d}/{name}" for d in self.drones for name in ("odom", *self.answer_topics)}
         missing = sorted(expected - published)
         for topic in sorted(published):
             if not any(i.node_name == self.recorder_node for i in self.get_subscriptions_info_by_topic(topic)):

@@ -22,6 +22,35 @@ Inputs and what happens when they are bad:
   lockstep runs are reproducible; stale -> no prediction for that neighbour;
 - a NaN or malformed own odometry -> the hover command and ``FAILSAFE_HOLD``.
 
+Interfaces (``interface``): ``native`` as above. ``crazyswarm2`` speaks what a real Crazyflie
+under Crazyswarm2 and a motion-capture system speak, so the same node flies the simulator's
+crazyswarm2 interface and hardware:
+
+- state: ``/poses`` (motion_capture_tracking_interfaces/NamedPoseArray, sensor-data QoS), this
+  drone's entry through :class:`~lingp_mpc_ros.roles.mocap_state.MocapStateFilter` (velocity and
+  body rates from the poses; Crazyswarm2 publishes no odometry by default). The node republishes
+  that state as ``/cfN/odom`` (nav_msgs/Odometry, stamped with the mocap frame's capture time):
+  the one path by which the linearizer, the force estimator, the mission and the neighbours'
+  controllers get it, as in native mode. Every frame is a tick, answered stamped with its time;
+  a re-sent frame (same stamp) gets the same answer again.
+- command: ``/cfN/cmd_full_state`` (crazyflie_interfaces/FullState) from the MPC's prediction
+  ``full_state_lead_steps`` control periods ahead: pose and twist of x_L, and as ``acc`` the
+  acceleration the planned rotor input u_L produces beyond gravity, (kf sum(u_L) / m) R(rpy_L) e_z
+  - g e_z. The onboard controller must be a full-state tracking one (firmware
+  ``stabilizer.controller`` 2, Mellinger, or 4, Brescianini; the simulator's
+  :mod:`sim_bridge.onboard_tracking`): it adds ``acc`` to its thrust, so the MPC's compensation of
+  the predicted downwash (the LinGP term) reaches the rotors, and its own feedback corrects only
+  what the MPC did not predict. Why not attitude + thrust on ``cmd_vel_legacy``: its thrust is a
+  0-60000 PWM number (a per-drone, battery-dependent map to newtons) and it leaves the attitude
+  loop without rate feed-forward; a full state keeps the units SI and the drone's own 500 Hz
+  attitude loop. The lead covers the mocap latency: the MPC starts from a pose captured that
+  long ago (in the simulator 2 periods: 12 ms latency, delivered at the next tick), so x_L is the
+  planned state for now. ``controller: pid`` sends the reference as ``/cfN/cmd_position``
+  (crazyflie_interfaces/Position, yaw in degrees) to the onboard PID (``stabilizer.controller`` 1).
+- the MPC's planned input u_L (never sent to a drone) goes to ``/cfN/mpc_motors``
+  (MotorCommand, stamped with the time it is meant for): the force estimator's thrust, since the
+  onboard thrust is not on the wire.
+
 Parameters: params/nodes.yaml ``/mpc_controller`` (+ mpc.yaml, fly.yaml; ``vehicle`` replaces
 mpc.yaml's model by that type's of params/vehicles.yaml, the drone's own belief). ``controller``
 may be changed at run time (``ros2 param set``), e.g. by a supervisor between episodes.
@@ -37,22 +66,27 @@ from lingp_mpc_msgs.msg import LinearizedGP, MotorCommand, PositionSetpoint, Tra
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
-from rclpy.qos import QoSProfile
+from rclpy.qos import QoSProfile, qos_profile_sensor_data
 
 from lingp_mpc_ros.control import LinMpcController, load_mpc_params
 from lingp_mpc_ros.control.mpc_params import mpc_params_for_vehicle
 from lingp_mpc_ros.errors import LingpError, ParameterError
 from lingp_mpc_ros.roles.drone_controller import CONTROLLERS, DroneController
 from lingp_mpc_ros.roles.fly_params import load_fly_params
+from lingp_mpc_ros.roles.mocap_state import MocapFilterParams, MocapStateFilter
+from lingp_mpc_ros.rotation import rpy_to_matrix, rpy_to_quaternion
 from lingp_mpc_ros.roles.tick_gate import HeldTick, TickGate, TickWaits
 from lingp_mpc_ros.interfaces import (
-    FAILSAFE_HOLD, ControllerStatus, fill_ros_message, lingp_from_msg, motor_command_msg, position_setpoint_msg,
-    state_from_raw_odometry, status_msg, trajectory_reference_from_msg,
+    FAILSAFE_HOLD, ControllerStatus, fill_ros_message, lingp_from_msg, motor_command_msg, odometry_bytes,
+    position_setpoint_msg, state_from_raw_odometry, status_msg, trajectory_reference_from_msg,
 )
+from lingp_mpc_ros.interfaces.fields import header, quaternion, stamp_from_header, vector3
 from lingp_mpc_ros.interfaces.cdr_state import stamp_of
 from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, declare_parameters, run_node
 
 ALL_CONTROLLERS = CONTROLLERS + ("pid",)
+INTERFACES = ("native", "crazyswarm2")
+GRAVITY_MPS2 = 9.81
 
 
 class MpcControllerNode(Node):
@@ -77,6 +111,15 @@ class MpcControllerNode(Node):
         self.neighbour_references: dict[str, object] = {n: None for n in self.neighbours}
         self._neighbour_odoms: dict[str, list[tuple[float, np.ndarray]]] = {n: [] for n in self.neighbours}
         self._unanswered: Optional[bytes] = None  # a serialized Odometry
+        self.interface = str(p["interface"])
+        if self.interface not in INTERFACES:
+            raise ParameterError(f"mpc_controller: parameter interface={self.interface!r}: expected one of {INTERFACES}")
+        self.lead_steps = int(p["full_state_lead_steps"])
+        if not 0 <= self.lead_steps < mpc.horizon:
+            raise ParameterError(f"mpc_controller: parameter full_state_lead_steps={self.lead_steps!r}: expected "
+                                 f"0 .. {mpc.horizon - 1} (the MPC's horizon is {mpc.horizon})")
+        model = mpc.params.model
+        self._thrust_per_u_mps2 = model.kf_n_per_radps2 / model.mass_kg  # (m/s^2) per (rad/s)^2 of one rotor
 
         # The inputs of a tick may arrive in any order: the gate holds the tick until they are there.
         for n in self.neighbours:
@@ -86,10 +129,25 @@ class MpcControllerNode(Node):
                                      LATCHED_QOS)
         self.create_subscription(TrajectoryReference, f"/{self.drone}/reference", self._on_reference, LATCHED_QOS)
         self.create_subscription(LinearizedGP, f"/{self.drone}/lingp", self._on_lingp, LOCKSTEP_QOS)
-        # Odometry arrives serialized and is read by interfaces.cdr_state: the 100 Hz path.
-        self.create_subscription(Odometry, f"/{self.drone}/odom", self._on_odom, LOCKSTEP_QOS, raw=True)
-        self._motor_pub = self.create_publisher(MotorCommand, f"/{self.drone}/cmd_motors", LOCKSTEP_QOS)
-        self._setpoint_pub = self.create_publisher(PositionSetpoint, f"/{self.drone}/cmd_position", LOCKSTEP_QOS)
+        if self.interface == "native":
+            # Odometry arrives serialized and is read by interfaces.cdr_state: the 100 Hz path.
+            self.create_subscription(Odometry, f"/{self.drone}/odom", self._on_odom, LOCKSTEP_QOS, raw=True)
+            self._motor_pub = self.create_publisher(MotorCommand, f"/{self.drone}/cmd_motors", LOCKSTEP_QOS)
+            self._setpoint_pub = self.create_publisher(PositionSetpoint, f"/{self.drone}/cmd_position", LOCKSTEP_QOS)
+        else:
+            from crazyflie_interfaces.msg import FullState, Position
+            from motion_capture_tracking_interfaces.msg import NamedPoseArray
+
+            self._full_state, self._position = FullState, Position
+            self._mocap = MocapStateFilter(MocapFilterParams(float(p["mocap_alpha"]), float(p["mocap_beta"]),
+                                                             float(p["mocap_max_gap_s"])))
+            self._last_answer = None  # (stamp s, the command message): a re-sent frame gets it again
+            self.create_subscription(NamedPoseArray, "/poses", self._on_poses, qos_profile_sensor_data)
+            self._odom_pub = self.create_publisher(Odometry, f"/{self.drone}/odom", LOCKSTEP_QOS)
+            system_default = QoSProfile(depth=10)  # what Crazyswarm2's server subscribes with
+            self._motor_pub = self.create_publisher(MotorCommand, f"/{self.drone}/mpc_motors", LOCKSTEP_QOS)
+            self._full_state_pub = self.create_publisher(FullState, f"/{self.drone}/cmd_full_state", system_default)
+            self._setpoint_pub = self.create_publisher(Position, f"/{self.drone}/cmd_position", system_default)
         self._status_pub = self.create_publisher(ControllerStatusMsg, f"/{self.drone}/status", QoSProfile(depth=100))
         self.add_on_set_parameters_callback(self._on_set_parameters)
         # Only ends an input wait (lingp_wait_s, neighbour_wait_s: 0.2 s): a coarse timer keeps the wake-ups few.
@@ -115,6 +173,23 @@ class MpcControllerNode(Node):
         return SetParametersResult(successful=True)
 
     # ---------------------------------------------------------------- inputs
+    def _on_poses(self, msg) -> None:
+        """A mocap frame (crazyswarm2): this drone's pose -> the filter -> /cfN/odom -> a tick."""
+        t_s = stamp_from_header(msg)
+        entry = next((e.pose for e in msg.poses if e.name == self.drone), None)
+        if entry is None:
+            return  # not seen in this frame: no tick (a real system's controller skips it too)
+        if self._last_answer is not None and abs(self._last_answer[0] - t_s) < 1e-9:
+            self._last_answer[1].publish(self._last_answer[2])
+            return
+        p, q = entry.position, entry.orientation
+        if not self._mocap.update(t_s, np.array([p.x, p.y, p.z]), np.array([q.x, q.y, q.z, q.w])):
+            return  # out of order or not finite: the filter keeps its state
+        x = self._mocap.state()
+        data = odometry_bytes(t_s, self.drone, x[0:3], self._mocap.quaternion_xyzw, x[6:9], x[9:12])
+        self._odom_pub.publish(data)
+        self._on_odom(data)
+
     def _on_reference(self, msg: TrajectoryReference) -> None:
         try:
             first = self.reference is None
@@ -210,20 +285,58 @@ class MpcControllerNode(Node):
             return
         try:
             out = self.core.step(t_s, x, self.reference, self.neighbour_references)
-            u_sq, status = out.u_sq, out.status
+            u_sq, status, result = out.u_sq, out.status, out.result
         except LingpError as exc:  # malformed inputs reached the core: hold rather than crash
-            u_sq = self.core.hover_command_sq
+            u_sq, result = self.core.hover_command_sq, None
             status = ControllerStatus(t_s, self.drone, self.controller, np.full(3, np.nan), 0.0, 0, False, "not run",
                                       False, -1.0, FAILSAFE_HOLD, f"controller input rejected ({exc}): holding")
         if status.failsafe == FAILSAFE_HOLD:
             self.get_logger().warning(f"{self.drone}: {status.message}", throttle_duration_sec=1.0)
-        self._motor_pub.publish(fill_ros_message(MotorCommand(), motor_command_msg(t_s, self.drone, u_sq)))
+        if self.interface == "native":
+            self._motor_pub.publish(fill_ros_message(MotorCommand(), motor_command_msg(t_s, self.drone, u_sq)))
+        else:
+            self._send_full_state(t_s, result if status.failsafe != FAILSAFE_HOLD else None)
         self._status_pub.publish(fill_ros_message(ControllerStatusMsg(), status_msg(status)))
+
+    def _send_full_state(self, t_s: float, result) -> None:
+        """cmd_full_state of the tick ``t_s`` from the MPC's plan ``full_state_lead_steps`` ahead (see the module docstring).
+
+        Without a usable plan (a held or failed step) the reference at the lead time is sent:
+        the onboard controller then tracks the reference itself.
+        """
+        lead = self.lead_steps
+        t_lead = t_s + lead * self.dt_s
+        x_pred = None if result is None else result.predicted_states
+        if x_pred is not None and np.all(np.isfinite(x_pred[lead])) and np.all(np.isfinite(result.predicted_inputs_sq[lead])):
+            x_l, u_l = x_pred[lead], result.predicted_inputs_sq[lead]
+            acc = self._thrust_per_u_mps2 * float(np.sum(u_l)) * rpy_to_matrix(x_l[3:6])[:, 2] - np.array([0.0, 0.0, GRAVITY_MPS2])
+            position, rpy, velocity, rates = x_l[0:3], x_l[3:6], x_l[6:9], x_l[9:12]
+            self._motor_pub.publish(fill_ros_message(MotorCommand(), motor_command_msg(t_lead, self.drone, u_l)))
+        else:
+            row = self.reference.at(t_lead)[0]
+            position, velocity, acc = row[0:3], row[3:6], row[6:9]
+            rpy, rates = np.array([0.0, 0.0, row[9]]), np.zeros(3)
+        msg = fill_ros_message(self._full_state(), {
+            "header": header(t_s, "world"),
+            "pose": {"position": vector3(position), "orientation": quaternion(rpy_to_quaternion(rpy))},
+            "twist": {"linear": vector3(velocity), "angular": vector3(rates)},
+            "acc": vector3(acc)})
+        self._full_state_pub.publish(msg)
+        self._last_answer = (t_s, self._full_state_pub, msg)
 
     def _fly_setpoint(self, t_s: float, x: np.ndarray) -> None:
         row = self.reference.at(t_s)[0]
-        msg = position_setpoint_msg(t_s, row[0:3], row[3:6], row[6:9], row[9])
-        self._setpoint_pub.publish(fill_ros_message(PositionSetpoint(), msg))
+        if self.interface == "native":
+            msg = position_setpoint_msg(t_s, row[0:3], row[3:6], row[6:9], row[9])
+            self._setpoint_pub.publish(fill_ros_message(PositionSetpoint(), msg))
+        else:
+            # Crazyswarm2's Position: no velocity feed-forward; yaw in degrees. The pose is
+            # mocap's, lead_steps old: the setpoint is the reference for now.
+            row = self.reference.at(t_s + self.lead_steps * self.dt_s)[0]
+            msg = self._position(x=float(row[0]), y=float(row[1]), z=float(row[2]), yaw=float(np.degrees(row[9])))
+            msg.header = fill_ros_message(msg.header, header(t_s, "world"))
+            self._setpoint_pub.publish(msg)
+            self._last_answer = (t_s, self._setpoint_pub, msg)
         finite = bool(np.all(np.isfinite(x)))
         status = ControllerStatus(t_s, self.drone, "pid", x[0:3] - row[0:3] if finite else np.full(3, np.nan), 0.0, 0,
                                   True, "onboard PID", False, -1.0, 0 if finite else FAILSAFE_HOLD,
