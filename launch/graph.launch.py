@@ -7,7 +7,9 @@ linearizer, one mpc_controller per drone and the mission node, here one process 
 process (params/layout.yaml), which is faster on a small machine.
 Arguments: scenario (swap | swap_sss | swap_sls | k_over_one: which drones, hence which nodes,
 so the graph is built when the arguments are known), preset (realistic|paper), seed, dz (""
-= the scenario's own height step), bag (output .mcap path).
+= the scenario's own height step), bag (output .mcap path), interface (native | crazyswarm2: what
+the graph speaks to the drones) and sim (false: no simulator, for real Crazyflies under
+Crazyswarm2, with interface:=crazyswarm2; README "On real Crazyflies").
 """
 
 import os
@@ -28,7 +30,9 @@ def graph_nodes(context) -> list:
     params = os.path.join(get_package_share_directory(PACKAGE), "params")
     dz = LaunchConfiguration("dz") if context.launch_configurations.get("dz") else None
     graph = swarm_graph(LaunchConfiguration("bag"), context.launch_configurations["scenario"],
-                        LaunchConfiguration("preset"), LaunchConfiguration("seed"), dz)
+                        LaunchConfiguration("preset"), LaunchConfiguration("seed"), dz,
+                        interface=context.launch_configurations["interface"],
+                        sim=context.launch_configurations["sim"].lower() not in ("false", "0"))
     return [Node(package=PACKAGE, executable=spec.executable, name=spec.executable, namespace=spec.namespace or None,
                  parameters=[*(os.path.join(params, f) for f in spec.param_files), dict(spec.params)])
             for spec in graph.values()]
@@ -41,5 +45,7 @@ def generate_launch_description() -> LaunchDescription:
         DeclareLaunchArgument("seed", default_value="0"),
         DeclareLaunchArgument("dz", default_value="", description="height step of the scenario [m] ('' = planner.yaml's)"),
         DeclareLaunchArgument("bag", default_value="run.mcap", description="recorder output"),
+        DeclareLaunchArgument("interface", default_value="native", description="native | crazyswarm2"),
+        DeclareLaunchArgument("sim", default_value="true", description="false: real Crazyflies (interface:=crazyswarm2)"),
         OpaqueFunction(function=graph_nodes),
     ])

@@ -16,8 +16,11 @@ Interfaces (``interface``): ``native`` (the bridge's /cfN/odom in, cmd_motors an
 PositionSetpoint out) or ``crazyswarm2`` (exactly Crazyswarm2's and the motion capture's topics
 and types between the graph and the drones: /poses in, cmd_full_state and Crazyswarm2's
 cmd_position out; every controller republishes its mocap-derived state as /cfN/odom for the
-rest of the graph, see :mod:`lingp_mpc_ros.nodes.mpc_controller`). Against real Crazyflies the
-``sim_bridge`` role is left out (launch/graph.launch.py ``sim:=false``).
+rest of the graph, see :mod:`lingp_mpc_ros.nodes.mpc_controller`). Against real Crazyflies
+(``sim=False``, launch/graph.launch.py ``sim:=false``; crazyswarm2 only) Crazyswarm2's server and
+the mocap take the ``sim_bridge`` role's place: there is no ``/clock`` (the recorder logs on the
+wall clock) and no lockstep (each controller answers every mocap frame at once: its input waits
+are 0).
 """
 
 from __future__ import annotations
@@ -87,7 +90,7 @@ def is_controller_role(role: str) -> bool:
 
 def swarm_graph(bag: Any, scenario: str = "swap", preset: Any = "realistic", seed: Any = 0, dz_m: Any = None,
                 overrides: Optional[Mapping[str, Mapping[str, Any]]] = None,
-                interface: str = "native") -> dict[str, NodeSpec]:
+                interface: str = "native", sim: bool = True) -> dict[str, NodeSpec]:
     """Role -> node of the experiment of ``scenario`` (see the module docstring).
 
     Parameters
@@ -106,6 +109,8 @@ def swarm_graph(bag: Any, scenario: str = "swap", preset: Any = "realistic", see
         Role -> parameters set on top (e.g. a test's shorter mission).
     interface
         ``native`` or ``crazyswarm2`` (the module docstring).
+    sim
+        False: the graph for real Crazyflies, without the simulator (crazyswarm2 only).
     """
     from lingp_mpc_ros.experiments.plans import scenario_plan
     from lingp_mpc_ros.planning import load_planner_params
@@ -116,6 +121,8 @@ def swarm_graph(bag: Any, scenario: str = "swap", preset: Any = "realistic", see
         raise ParameterError(f"swarm_graph: scenario={scenario!r}: expected one of {SCENARIOS}")
     if interface not in INTERFACES:
         raise ParameterError(f"swarm_graph: interface={interface!r}: expected one of {INTERFACES}")
+    if not sim and interface != "crazyswarm2":
+        raise ParameterError(f"swarm_graph: sim=False with interface={interface!r}: real drones speak only 'crazyswarm2'")
     if scenario == "swap":
         fly = load_fly_params()
         drones: tuple[str, ...] = (fly.lower_drone, fly.upper_drone)
@@ -147,6 +154,11 @@ def swarm_graph(bag: Any, scenario: str = "swap", preset: Any = "realistic", see
         for role in graph:
             extra = {"interface": "crazyswarm2"} if is_controller_role(role) else _CRAZYSWARM2_PARAMS.get(role, {})
             graph[role] = graph[role].with_params(**extra)
+    if not sim:
+        del graph["sim_bridge"]
+        graph["recorder"] = graph["recorder"].with_params(use_sim_time=False)
+        for role in [r for r in graph if is_controller_role(r)]:
+            graph[role] = graph[role].with_params(lingp_wait_s=0.0, neighbour_wait_s=0.0)
     for role, params in (overrides or {}).items():
         if role not in graph:
             raise ParameterError(f"swarm_graph: overrides for role {role!r}: expected one of {sorted(graph)}")

@@ -47,9 +47,10 @@ def test_the_launch_file_starts_every_node_of_the_described_graph(monkeypatch, s
     description = load_launch_description(monkeypatch)
     actions = description.args[0]
     arguments = {a.args[0] for a in actions if "function" not in a.kwargs}
-    assert arguments == {"scenario", "preset", "seed", "dz", "bag"}
+    assert arguments == {"scenario", "preset", "seed", "dz", "bag", "interface", "sim"}
     (opaque,) = [a for a in actions if "function" in a.kwargs]
-    context = types.SimpleNamespace(launch_configurations={"scenario": scenario, "dz": ""})
+    context = types.SimpleNamespace(launch_configurations={"scenario": scenario, "dz": "", "interface": "native",
+                                                           "sim": "true"})
     nodes = [a.kwargs for a in opaque.kwargs["function"](context)]
     graph = swarm_graph("bag.mcap", scenario)
     assert [(n["executable"], n["namespace"]) for n in nodes] == \
@@ -103,3 +104,31 @@ def test_overrides_go_on_top_and_an_unknown_role_is_named():
                     "-p", "neighbours:=['cf2']", "-p", "lingp_wait_s:=2.0", "-r", "__ns:=/cf1"]
     with pytest.raises(ParameterError, match="'lower'"):
         swarm_graph("bag.mcap", overrides={"lower": {}})
+
+
+def test_the_crazyswarm2_interface_reaches_every_node_that_speaks_to_the_drones():
+    graph = swarm_graph("bag.mcap", interface="crazyswarm2")
+    assert graph["sim_bridge"].params["interface"] == "crazyswarm2"
+    assert all(graph[controller_role(d)].params["interface"] == "crazyswarm2" for d in ("cf1", "cf2"))
+    # The force estimator reads the MPC's planned rotor input; the mission waits for the new answer topics.
+    assert graph["gp_force_estimator"].params["command_topic"] == "mpc_motors"
+    assert graph["mission"].params["answer_topics"] == ["cmd_full_state", "cmd_position"]
+    assert "interface" not in graph["linearizer"].params and "interface" not in swarm_graph("bag.mcap")["sim_bridge"].params
+    with pytest.raises(ParameterError, match="'ros1'"):
+        swarm_graph("bag.mcap", interface="ros1")
+
+
+def test_the_hardware_launch_has_no_simulator_no_sim_time_and_no_lockstep_waits(monkeypatch):
+    description = load_launch_description(monkeypatch)
+    (opaque,) = [a for a in description.args[0] if "function" in a.kwargs]
+    context = types.SimpleNamespace(launch_configurations={"scenario": "swap", "dz": "", "interface": "crazyswarm2",
+                                                           "sim": "false"})
+    nodes = [a.kwargs for a in opaque.kwargs["function"](context)]
+    assert "sim_bridge" not in [n["executable"] for n in nodes]
+    by_name = {(n["executable"], n["namespace"]): n["parameters"][-1] for n in nodes}
+    assert by_name[("recorder", None)]["use_sim_time"] is False
+    for d in ("cf1", "cf2"):
+        params = by_name[("mpc_controller", f"/{d}")]
+        assert params["interface"] == "crazyswarm2" and params["lingp_wait_s"] == 0.0 and params["neighbour_wait_s"] == 0.0
+    with pytest.raises(ParameterError, match="sim=False"):
+        swarm_graph("bag.mcap", sim=False)
