@@ -105,10 +105,12 @@
       rate_ki_per_s2: [0.0, 0.0, 0.0]
 
     onboard_tracking:              # full-state tracking (Mellinger-like) for cmd_full_state (sim_bridge/onboard_tracking.py)
-      position_kp_per_s2: [12.0, 12.0, 30.0]
-      position_ki_per_s3: [0.0, 0.0, 0.0]
-      position_integral_limit_m_s: [0.2, 0.2, 0.2]
-      velocity_kd_per_s: [6.0, 6.0, 12.0]
+      # Position loop: the firmware's Mellinger defaults over its mass 0.027 kg (kp_xy 0.4, kp_z 1.25 N/m,
+      # kd_xy 0.2, kd_z 0.4 N s/m, ki 0.05 N/(m s), i_range_xy 2.0, i_range_z 0.4 m s).
+      position_kp_per_s2: [14.8, 14.8, 46.3]
+      position_ki_per_s3: [1.85, 1.85, 1.85]
+      position_integral_limit_m_s: [2.0, 2.0, 0.4]
+      velocity_kd_per_s: [7.4, 7.4, 14.8]
       max_tilt_rad: 0.5
       attitude_kr_per_s2: [240.0, 240.0, 30.0]
       rate_kw_per_s: [30.0, 30.0, 10.0]

@@ -288,10 +288,10 @@ class TrackingGains:
     N m: divide those by the mass or the inertia to compare).
     """
 
-    position_kp_per_s2: tuple[float, float, float] = (12.0, 12.0, 30.0)
-    position_ki_per_s3: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    position_integral_limit_m_s: tuple[float, float, float] = (0.2, 0.2, 0.2)
-    velocity_kd_per_s: tuple[float, float, float] = (6.0, 6.0, 12.0)
+    position_kp_per_s2: tuple[float, float, float] = (14.8, 14.8, 46.3)
+    position_ki_per_s3: tuple[float, float, float] = (1.85, 1.85, 1.85)
+    position_integral_limit_m_s: tuple[float, float, float] = (2.0, 2.0, 0.4)
+    velocity_kd_per_s: tuple[float, float, float] = (7.4, 7.4, 14.8)
     max_tilt_rad: float = 0.5
     attitude_kr_per_s2: tuple[float, float, float] = (240.0, 240.0, 30.0)
     rate_kw_per_s: tuple[float, float, float] = (30.0, 30.0, 10.0)
