@@ -61,7 +61,7 @@ from lingp_mpc_ros.interfaces.cdr_state import encode_clock
 from lingp_mpc_ros.interfaces.fields import header, seconds_to_ns, stamp_from_header
 from lingp_mpc_ros.rotation import quaternion_to_rpy
 from lingp_mpc_ros.nodes.common import declare_parameters, run_node
-from lingp_mpc_ros.errors import ParameterError
+from lingp_mpc_ros.errors import LingpError, ParameterError
 from sim_bridge.commands import FullStateCommand, MotorCommand, SetpointCommand
 from sim_bridge.config import load_sim_config
 from sim_bridge.mocap import MocapSample
@@ -209,11 +209,14 @@ class SimBridge(Node):
 
     def _on_full_state(self, name: str, msg) -> None:
         p, q = msg.pose.position, msg.pose.orientation
-        yaw = quaternion_to_rpy(np.array([q.x, q.y, q.z, q.w]))[2] if (q.x or q.y or q.z or q.w) else 0.0
+        try:
+            yaw = float(quaternion_to_rpy(np.array([q.x, q.y, q.z, q.w]))[2]) if (q.x or q.y or q.z or q.w) else 0.0
+        except LingpError:
+            yaw = float("nan")  # the simulator core rejects and counts it (non_finite_setpoint)
         tw, acc = msg.twist, msg.acc
         self._on_command(name, stamp_from_header(msg), FullStateCommand(
             np.array([p.x, p.y, p.z]), np.array([tw.linear.x, tw.linear.y, tw.linear.z]),
-            np.array([acc.x, acc.y, acc.z]), float(yaw), np.array([tw.angular.x, tw.angular.y, tw.angular.z])))
+            np.array([acc.x, acc.y, acc.z]), yaw, np.array([tw.angular.x, tw.angular.y, tw.angular.z])))
 
     def _on_cs2_position(self, name: str, msg) -> None:
         # Crazyswarm2's Position carries yaw in degrees (cflib's send_position_setpoint).
@@ -277,7 +280,7 @@ class SimBridge(Node):
         # objects would cost more than the rest of the publish.
         self._clock_pub.publish(encode_clock(t_s))
         if self._poses_pub is None:
-            self._awaited_ns = seconds_to_ns(t_s)  # crazyswarm2: the stamp of the period's /poses, if any
+            self._awaited_ns = seconds_to_ns(t_s)  # native: the tick's time; crazyswarm2: _publish_poses sets it
         for i, n in enumerate(self._odom_pubs):  # native only: built in self.names order
             self._odom_pubs[n].publish(odometry_bytes(t_s, n, estimates.position_m[i], estimates.quaternion_xyzw[i],
                                                       estimates.velocity_mps[i], estimates.angular_velocity_body_radps[i]))
@@ -295,7 +298,7 @@ class SimBridge(Node):
             if sample.drone not in newest or sample.stamp_s >= newest[sample.drone].stamp_s:
                 newest[sample.drone] = sample
         if not newest:
-            return  # nothing seen this period: no frame, and the lockstep times out on whoever waits for one
+            return  # no frame this period: no tick either; the last frame is answered, so the bridge steps on
         stamp_s = max(s.stamp_s for s in newest.values())
         msg = self._poses_msg()
         msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(seconds_to_ns(stamp_s), 1_000_000_000)

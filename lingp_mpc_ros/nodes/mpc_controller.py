@@ -33,10 +33,10 @@ crazyswarm2 interface and hardware:
   the one path by which the linearizer, the force estimator, the mission and the neighbours'
   controllers get it, as in native mode. Every frame is a tick, answered stamped with its time;
   a re-sent frame (same stamp) gets the same answer again.
-- command: ``/cfN/cmd_full_state`` (crazyflie_interfaces/FullState) from the MPC's prediction
-  ``full_state_lead_steps`` control periods ahead: pose and twist of x_L, and as ``acc`` the
-  acceleration the planned rotor input u_L produces beyond gravity, (kf sum(u_L) / m) R(rpy_L) e_z
-  - g e_z. The onboard controller must be a full-state tracking one (firmware
+- command: ``/cfN/cmd_full_state`` (crazyflie_interfaces/FullState) from the MPC's plan
+  ``full_state_lead_steps`` control periods ahead (:func:`~lingp_mpc_ros.roles.full_state.full_state_from_plan`:
+  pose and twist of x_L, and as ``acc`` the acceleration the planned rotor input u_L produces
+  beyond gravity). The onboard controller must be a full-state tracking one (firmware
   ``stabilizer.controller`` 2, Mellinger, or 4, Brescianini; the simulator's
   :mod:`sim_bridge.onboard_tracking`): it adds ``acc`` to its thrust, so the MPC's compensation of
   the predicted downwash (the LinGP term) reaches the rotors, and its own feedback corrects only
@@ -74,7 +74,8 @@ from lingp_mpc_ros.errors import LingpError, ParameterError
 from lingp_mpc_ros.roles.drone_controller import CONTROLLERS, DroneController
 from lingp_mpc_ros.roles.fly_params import load_fly_params
 from lingp_mpc_ros.roles.mocap_state import MocapFilterParams, MocapStateFilter
-from lingp_mpc_ros.rotation import rpy_to_matrix, rpy_to_quaternion
+from lingp_mpc_ros.roles.full_state import full_state_from_plan
+from lingp_mpc_ros.rotation import rpy_to_quaternion
 from lingp_mpc_ros.roles.tick_gate import HeldTick, TickGate, TickWaits
 from lingp_mpc_ros.interfaces import (
     FAILSAFE_HOLD, ControllerStatus, fill_ros_message, lingp_from_msg, motor_command_msg, odometry_bytes,
@@ -86,7 +87,6 @@ from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, declare_parame
 
 ALL_CONTROLLERS = CONTROLLERS + ("pid",)
 INTERFACES = ("native", "crazyswarm2")
-GRAVITY_MPS2 = 9.81
 
 
 class MpcControllerNode(Node):
@@ -118,8 +118,7 @@ class MpcControllerNode(Node):
         if not 0 <= self.lead_steps < mpc.horizon:
             raise ParameterError(f"mpc_controller: parameter full_state_lead_steps={self.lead_steps!r}: expected "
                                  f"0 .. {mpc.horizon - 1} (the MPC's horizon is {mpc.horizon})")
-        model = mpc.params.model
-        self._thrust_per_u_mps2 = model.kf_n_per_radps2 / model.mass_kg  # (m/s^2) per (rad/s)^2 of one rotor
+        self._model = mpc.params.model
 
         # The inputs of a tick may arrive in any order: the gate holds the tick until they are there.
         for n in self.neighbours:
@@ -141,7 +140,7 @@ class MpcControllerNode(Node):
             self._full_state, self._position = FullState, Position
             self._mocap = MocapStateFilter(MocapFilterParams(float(p["mocap_alpha"]), float(p["mocap_beta"]),
                                                              float(p["mocap_max_gap_s"])))
-            self._last_answer = None  # (stamp s, the command message): a re-sent frame gets it again
+            self._last_answer = None  # (stamp s, publisher, message) of the last answer: a re-sent frame gets it again
             self.create_subscription(NamedPoseArray, "/poses", self._on_poses, qos_profile_sensor_data)
             self._odom_pub = self.create_publisher(Odometry, f"/{self.drone}/odom", LOCKSTEP_QOS)
             system_default = QoSProfile(depth=10)  # what Crazyswarm2's server subscribes with
@@ -306,12 +305,13 @@ class MpcControllerNode(Node):
         """
         lead = self.lead_steps
         t_lead = t_s + lead * self.dt_s
-        x_pred = None if result is None else result.predicted_states
-        if x_pred is not None and np.all(np.isfinite(x_pred[lead])) and np.all(np.isfinite(result.predicted_inputs_sq[lead])):
-            x_l, u_l = x_pred[lead], result.predicted_inputs_sq[lead]
-            acc = self._thrust_per_u_mps2 * float(np.sum(u_l)) * rpy_to_matrix(x_l[3:6])[:, 2] - np.array([0.0, 0.0, GRAVITY_MPS2])
-            position, rpy, velocity, rates = x_l[0:3], x_l[3:6], x_l[6:9], x_l[9:12]
-            self._motor_pub.publish(fill_ros_message(MotorCommand(), motor_command_msg(t_lead, self.drone, u_l)))
+        sp = None if result is None else full_state_from_plan(result.predicted_states, result.predicted_inputs_sq, lead,
+                                                              self._model)
+        if sp is not None:
+            position, rpy, velocity, rates, acc = (sp.position_m, sp.rpy_rad, sp.velocity_mps,
+                                                   sp.angular_velocity_body_radps, sp.acceleration_mps2)
+            u_lead = result.predicted_inputs_sq[lead]
+            self._motor_pub.publish(fill_ros_message(MotorCommand(), motor_command_msg(t_lead, self.drone, u_lead)))
         else:
             row = self.reference.at(t_lead)[0]
             position, velocity, acc = row[0:3], row[3:6], row[6:9]
