@@ -24,7 +24,7 @@ from typing import Optional
 import numpy as np
 
 from sim_bridge.config import GRAVITY_MPS2, DroneParams, PidGains
-from sim_bridge.rotors import mixer_matrix
+from sim_bridge.rotors import RotorAllocation
 
 
 @dataclass(frozen=True)
@@ -57,10 +57,9 @@ class OnboardPid:
         self.gains = gains
         self.vehicle = vehicle
         self.dt_s = float(dt_s)
-        self._mixer_inv = np.linalg.inv(mixer_matrix(vehicle.kf_n_per_radps2, vehicle.km_nm_per_radps2, vehicle.arm_m))
+        self._allocate = RotorAllocation(vehicle.kf_n_per_radps2, vehicle.km_nm_per_radps2, vehicle.arm_m,
+                                         vehicle.rotor_speed_min_radps, vehicle.rotor_speed_max_radps)
         self._inertia = np.asarray(vehicle.inertia_kgm2, dtype=float)
-        self._u_min = vehicle.rotor_speed_min_radps ** 2
-        self._u_max = vehicle.rotor_speed_max_radps ** 2
         self._kp_p = np.asarray(gains.position_kp_per_s, dtype=float)
         self._ki_p = np.asarray(gains.position_ki_per_s2, dtype=float)
         self._kp_v = np.asarray(gains.velocity_kp_per_s, dtype=float)
@@ -136,7 +135,5 @@ class OnboardPid:
         self._int_w += e_w * dt
         torque = self._inertia * (self._kp_w * e_w + self._ki_w * self._int_w)
 
-        u = self._mixer_inv @ np.concatenate([[thrust], torque])
-        saturated = bool(np.any(u < self._u_min) or np.any(u > self._u_max))
-        u = np.clip(u, self._u_min, self._u_max)
+        u, saturated = self._allocate(thrust, torque)
         return PidOutput(u, thrust, rpy_sp, w_sp, saturated)

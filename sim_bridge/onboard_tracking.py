@@ -27,7 +27,7 @@ from lingp_mpc_ros.rotation import rpy_to_matrix
 
 from sim_bridge.commands import FullStateCommand
 from sim_bridge.config import GRAVITY_MPS2, DroneParams, TrackingGains
-from sim_bridge.rotors import mixer_matrix
+from sim_bridge.rotors import RotorAllocation
 
 
 def _vee(m: np.ndarray) -> np.ndarray:
@@ -53,10 +53,9 @@ class OnboardTracking:
         self.gains = gains
         self.vehicle = vehicle
         self.dt_s = float(dt_s)
-        self._mixer_inv = np.linalg.inv(mixer_matrix(vehicle.kf_n_per_radps2, vehicle.km_nm_per_radps2, vehicle.arm_m))
+        self._allocate = RotorAllocation(vehicle.kf_n_per_radps2, vehicle.km_nm_per_radps2, vehicle.arm_m,
+                                         vehicle.rotor_speed_min_radps, vehicle.rotor_speed_max_radps)
         self._inertia = np.asarray(vehicle.inertia_kgm2, dtype=float)
-        self._u_min = vehicle.rotor_speed_min_radps ** 2
-        self._u_max = vehicle.rotor_speed_max_radps ** 2
         self._kp = np.asarray(gains.position_kp_per_s2, dtype=float)
         self._ki = np.asarray(gains.position_ki_per_s3, dtype=float)
         self._i_lim = np.asarray(gains.position_integral_limit_m_s, dtype=float)
@@ -94,5 +93,4 @@ class OnboardTracking:
         e_r = 0.5 * _vee(rot_sp.T @ rot - rot.T @ rot_sp)
         torque = self._inertia * (-self._kr * e_r - self._kw * (w - sp.angular_velocity_body_radps))
 
-        u = self._mixer_inv @ np.concatenate([[thrust], torque])
-        return np.clip(u, self._u_min, self._u_max)
+        return self._allocate(thrust, torque)[0]

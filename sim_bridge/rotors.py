@@ -49,3 +49,23 @@ def motor_lag_gain(dt_s: float, tau_s: np.ndarray | float) -> np.ndarray:
     tau = np.asarray(tau_s, dtype=float)
     with np.errstate(divide="ignore"):
         return np.where(tau > 0.0, -np.expm1(-dt_s / np.where(tau > 0.0, tau, 1.0)), 1.0)
+
+
+class RotorAllocation:
+    """Collective thrust and body torques -> squared rotor speeds, clipped to one vehicle's limits.
+
+    The last step of every onboard controller (:mod:`sim_bridge.onboard_pid`,
+    :mod:`sim_bridge.onboard_tracking`): u = M^-1 [F, tau] with the vehicle's nominal mixer M.
+    """
+
+    def __init__(self, kf_n_per_radps2: float, km_nm_per_radps2: float, arm_m: float,
+                 rotor_speed_min_radps: float, rotor_speed_max_radps: float) -> None:
+        self._mixer_inv = np.linalg.inv(mixer_matrix(kf_n_per_radps2, km_nm_per_radps2, arm_m))
+        self.u_min = rotor_speed_min_radps ** 2
+        self.u_max = rotor_speed_max_radps ** 2
+
+    def __call__(self, thrust_n: float, torque_nm: np.ndarray) -> tuple[np.ndarray, bool]:
+        """(4,) squared rotor speeds ((rad/s)^2) and whether any had to be clipped."""
+        u = self._mixer_inv @ np.concatenate([[thrust_n], torque_nm])
+        saturated = bool(np.any(u < self.u_min) or np.any(u > self.u_max))
+        return np.clip(u, self.u_min, self.u_max), saturated
