@@ -11,6 +11,10 @@
       imrclab: 0.0
       sim: 0.0
       mcap: 0.0
+    # The nominal thrust of these sources (the static thrust model of the commanded PWM) passes through the
+    # vehicle type's known motor lag (motor_tau_s, params/vehicles.yaml): a known lag is no unmodelled effect.
+    # Not imrclab (thrust from measured rotor speeds), mcap (its loader applies the lag), sim (benchmark logs).
+    nominal_lag_sources: [neural_swarm, nanobench]
     # train / held-out split: alternating time blocks, assigned at random (seeded)
     split_block_s: 4.0
     test_fraction: 0.3

@@ -42,7 +42,9 @@ def _real_tracking(paths, flights, sim_config_path, params, fd_params):
     from sim_bridge.config import all_effects_off, load_sim_config
 
     start = [np.array([np.interp(span[0], f.t_s - t0, f.position_m[:, c]) for c in range(3)]) for f in flights]
-    drones = {f"cf{i + 1}": {"model": f.vehicle_type or "cf2x", "mass_kg": f.mass_kg, "motor_tau_s": 0.0,
+    # the nominal simulation has the motor lag the nominal model has (none where the log's thrust already has it)
+    drones = {f"cf{i + 1}": {"model": f.vehicle_type or "cf2x", "mass_kg": f.mass_kg,
+                             "motor_tau_s": data.nominal_lag_s[i],
                              "start_position_m": [float(c) for c in start[i]]} for i, f in enumerate(flights)}
     config = load_sim_config(sim_config_path, overrides=all_effects_off({"drones": drones}))
     tracks = {f.name: (f.t_s - t0, f.position_m) for f in flights}

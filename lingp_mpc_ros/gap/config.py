@@ -22,6 +22,9 @@ class GapParams:
         ``max_contact_fraction * m g`` (a larger one is the ground holding the drone up).
     ground_z_m
         Ground-plane height (m) in each source's frame, as ``((source, z), ...)``.
+    nominal_lag_sources
+        Sources whose logged thrust is the static thrust model of the command: the nominal model
+        passes it through the vehicle type's known motor lag (``motor_tau_s``, params/vehicles.yaml).
     split_block_s, test_fraction, seed
         Held-out split: time blocks of ``split_block_s`` (s), a seeded ``test_fraction`` of them held out.
     region_min_support, region_min_magnitude_g, region_min_z, max_regions, region_max_share
@@ -58,6 +61,7 @@ class GapParams:
     min_height_m: float = 0.01
     max_contact_fraction: float = 0.5
     ground_z_m: tuple = _GROUND_Z
+    nominal_lag_sources: tuple = ("neural_swarm", "nanobench")
     split_block_s: float = 4.0
     test_fraction: float = 0.3
     seed: int = 0
@@ -86,6 +90,7 @@ class GapParams:
     def __post_init__(self) -> None:
         if isinstance(self.ground_z_m, Mapping):
             object.__setattr__(self, "ground_z_m", tuple((str(k), float(v)) for k, v in self.ground_z_m.items()))
+        object.__setattr__(self, "nominal_lag_sources", tuple(str(s) for s in self.nominal_lag_sources))
         if not 0.0 < self.test_fraction < 1.0:
             raise ParameterError(f"gap.test_fraction: got {self.test_fraction}, expected in (0, 1)")
         for name in ("split_block_s", "region_min_magnitude_g", "consequence_horizon_s", "region_max_share"):

@@ -1,10 +1,17 @@
 """One flight as the diagnosis sees it: per-row states, commands and the nominal-model residual.
 
-The residual of the nominal model (rigid body, thrust from the log's thrust model, the
-log's mass) is ``r = m a_s - R e_z T`` (N, world frame), ``a_s = dv/dt - g`` the specific
+The residual of the nominal model (rigid body, thrust from the log's thrust model through the
+vehicle type's known motor lag, the log's mass) is ``r = m a_s - R e_z T`` (N, world frame), ``a_s = dv/dt - g`` the specific
 acceleration (the logged one where the source has it, else a Savitzky-Golay derivative of
 the velocity). It is the one-step-ahead force error: replaying the logged thrust through
 the nominal model from the logged state misses ``r dt / m`` of velocity per step.
+
+The known lag: where a log's thrust is the static thrust model of the commanded PWM (sources in
+``nominal_lag_sources``), the rotors reach it only through their first-order lag; the registry
+states that lag per vehicle type (``motor_tau_s``, params/vehicles.yaml, e.g. the Neural-Swarm
+authors' 0.84/0.16 at 100 Hz for a stock CF2.1). A lag the vehicle is known to have is part of the
+nominal model, not an unmodelled effect: the ``motor_lag`` candidate then stands for lag beyond it.
+Thrust from measured rotor speeds (IMRCLab) or from the simulator's own logs already has it.
 
 Rows are grouped by drone and, within a drone, by gap-free segment in time order, so
 effects with memory (motor lag, latency) can run filters along each segment.
@@ -13,6 +20,7 @@ effects with memory (motor lag, latency) can run filters along each segment.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from typing import Optional, Sequence
 
 import numpy as np
@@ -20,7 +28,9 @@ import numpy as np
 from lingp_mpc_ros.errors import DataError
 from lingp_mpc_ros.flightdata import FlightData, FlightDataParams
 from lingp_mpc_ros.flightdata.samples import GRAVITY_MPS2, savgol_derivative
+from lingp_mpc_ros.flightdata.thrust_models import first_order_lag
 from lingp_mpc_ros.gap.config import GapParams
+from lingp_mpc_ros.vehicles import load_vehicles
 
 GRAM_N = 9.80665e-3
 """One gram-force in N (residuals are reported in grams)."""
@@ -43,7 +53,7 @@ class GapData:
     rotation
         (N, 3, 3) body -> world.
     thrust_n
-        (N,) total thrust of the nominal thrust model (N).
+        (N,) total thrust of the nominal thrust model (N), through the known motor lag.
     mass_kg
         (N,) nominal mass of the row's drone (kg).
     specific_accel_mps2
@@ -66,6 +76,8 @@ class GapData:
         Vehicle type of each drone (``params/vehicles.yaml``; ``"unknown"`` where the log names none).
     neighbour_drone
         (N, K) drone index of each neighbour slot of ``neighbour_d_m``.
+    nominal_lag_s
+        Known motor lag (s) of each drone put into the nominal thrust (0: none).
     """
 
     names: tuple
@@ -87,6 +99,7 @@ class GapData:
     sources: tuple
     vehicle_types: tuple
     neighbour_drone: np.ndarray
+    nominal_lag_s: tuple = ()
 
     def __len__(self) -> int:
         return int(self.t_s.shape[0])
@@ -128,6 +141,24 @@ def _interp_neighbour(t: np.ndarray, other: FlightData, max_gap_s: float) -> tup
     return pos, ok
 
 
+@functools.lru_cache(maxsize=None)
+def _registry_lag_s(vehicle_type: str) -> float:
+    return float(load_vehicles().vehicle(vehicle_type).motor_tau_s)
+
+
+def known_motor_lag_s(flight: FlightData, params: GapParams, fd_params: FlightDataParams) -> float:
+    """The motor lag (s) the nominal model puts on ``flight``'s thrust (0 where its thrust already has it).
+
+    The vehicle type's ``motor_tau_s`` (params/vehicles.yaml) for sources in ``nominal_lag_sources``,
+    unless the importer already lagged the thrust (``neural_swarm_motor_lag_s``).
+    """
+    if flight.source not in params.nominal_lag_sources or not flight.vehicle_type:
+        return 0.0
+    if flight.source == "neural_swarm" and fd_params.neural_swarm_motor_lag_s > 0:
+        return 0.0
+    return _registry_lag_s(flight.vehicle_type)
+
+
 def block_split(t_s: np.ndarray, block_s: float, test_fraction: float, seed: int) -> np.ndarray:
     """Held-out mask: time blocks of ``block_s`` seconds, a seeded ``test_fraction`` of them (at least one)."""
     block = np.floor((t_s - t_s.min()) / block_s).astype(int)
@@ -162,10 +193,14 @@ def build_gap_data(flights: Sequence[FlightData], params: Optional[GapParams] = 
         raise DataError(f"build_gap_data: drone names must be unique, got {list(names)}")
     t0 = min(float(f.t_s[0]) for f in flights) if t_origin_s is None else float(t_origin_s)
     parts: list[dict] = []
+    lags: list[float] = []
     seg_base = 0
     for i, fl in enumerate(flights):
         if fl.thrust_n is None:
             raise DataError(f"build_gap_data: flight {fl.name!r} ({fl.source}) has no thrust; a thrust model is needed")
+        lags.append(known_motor_lag_s(fl, params, fd_params))
+        # over the whole log, ground rows included: the motors spin through them too
+        thrust = first_order_lag(fl.thrust_n, fl.t_s, lags[-1])
         if fl.acceleration_mps2 is not None and fd_params.acceleration_source != "savgol":
             spec = np.asarray(fl.acceleration_mps2)
             valid = np.ones(len(fl), dtype=bool)
@@ -174,9 +209,9 @@ def build_gap_data(flights: Sequence[FlightData], params: Optional[GapParams] = 
                                             int(fd_params.savgol_polyorder), fd_params.max_gap_s)
             spec = dvdt - GRAVITY_MPS2
         rot = fl.rotation
-        resid = fl.mass_kg * spec - rot[:, :, 2] * fl.thrust_n[:, None]
+        resid = fl.mass_kg * spec - rot[:, :, 2] * thrust[:, None]
         weight = fl.mass_kg * 9.81
-        keep = valid & (fl.thrust_n > params.min_thrust_fraction * weight)
+        keep = valid & (thrust > params.min_thrust_fraction * weight)
         keep &= fl.position_m[:, 2] - params.ground_z_of(fl.source) > params.min_height_m
         keep &= np.nan_to_num(resid[:, 2], nan=np.inf) < params.max_contact_fraction * weight
         rel, ok = [], np.ones(len(fl), dtype=bool)
@@ -207,7 +242,7 @@ def build_gap_data(flights: Sequence[FlightData], params: Optional[GapParams] = 
         dt = np.where(np.isnan(dt), np.roll(np.where(np.isnan(dt), np.median(np.diff(t)), dt), 1), dt)
         vbat = fl.vbat_v[idx] if fl.vbat_v is not None else np.full(idx.size, np.nan)
         parts.append(dict(drone=np.full(idx.size, i), segment=seg, t_s=t - t0, position_m=fl.position_m[idx],
-                          velocity_mps=fl.velocity_mps[idx], rotation=rot[idx], thrust_n=fl.thrust_n[idx],
+                          velocity_mps=fl.velocity_mps[idx], rotation=rot[idx], thrust_n=thrust[idx],
                           mass_kg=np.full(idx.size, fl.mass_kg), specific_accel_mps2=spec[idx],
                           residual_n=resid[idx], neighbour_d_m=d[idx],
                           height_m=fl.position_m[idx, 2] - params.ground_z_of(fl.source), vbat_v=vbat, dt_s=dt,
@@ -218,4 +253,4 @@ def build_gap_data(flights: Sequence[FlightData], params: Optional[GapParams] = 
     cat = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     test = block_split(cat["t_s"], params.split_block_s, params.test_fraction, params.seed)
     return GapData(names=names, test=test, sources=tuple(f.source for f in flights),
-                   vehicle_types=tuple(f.vehicle_type or "unknown" for f in flights), **cat)
+                   vehicle_types=tuple(f.vehicle_type or "unknown" for f in flights), nominal_lag_s=tuple(lags), **cat)

@@ -262,8 +262,8 @@ def diagnose(flights: Sequence[FlightData], params: Optional[GapParams] = None,
         candidates=tuple(sel.scores), fitted=tuple(fitted_report), evaluation=evaluation,
         consequence_horizon_s=float(k * np.median(ev_data.dt_s)), consequence_quantile=params.consequence_quantile,
         notes=tuple(notes),
-        vehicles=tuple({"drone": f.name, "type": f.vehicle_type or "unknown", "mass_kg": float(f.mass_kg)}
-                       for f in flights))
+        vehicles=tuple({"drone": f.name, "type": f.vehicle_type or "unknown", "mass_kg": float(f.mass_kg),
+                        "nominal_motor_lag_s": float(lag)} for f, lag in zip(flights, data.nominal_lag_s)))
 
 
 def openloop_quantile_cm(data: GapData, k: int, force_n: Optional[np.ndarray], rows: np.ndarray,

@@ -37,7 +37,9 @@ def markdown(diag: GapDiagnosis, cross: Optional[dict] = None) -> str:
     lines = [f"# Sim-to-real gap: {', '.join(diag.flights)}", "",
              f"Sources: {', '.join(diag.sources)}; {diag.rows} airborne rows, {diag.held_out_rows} held out "
              f"({diag.evaluation}).", "",
-             "Vehicles: " + ", ".join(f"{v['drone']} {v['type']} {v['mass_kg'] * 1e3:.0f} g" for v in diag.vehicles) + ".",
+             "Vehicles: " + ", ".join(f"{v['drone']} {v['type']} {v['mass_kg'] * 1e3:.0f} g" for v in diag.vehicles)
+             + "; known motor lag in the nominal model: "
+             + ", ".join(f"{v['drone']} {v.get('nominal_motor_lag_s', 0.0) * 1e3:.0f} ms" for v in diag.vehicles) + ".",
              "", f"**Verdict: {diag.verdict}** — {diag.message}.", "", "## Where", ""]
     if diag.where:
         lines += [f"- {r.sentence()} (z = {r.z:.1f})" for r in diag.where]

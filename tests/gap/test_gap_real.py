@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import pytest
 
@@ -93,15 +94,25 @@ _SERIES = ("t_s", "position_m", "quaternion_xyzw", "velocity_mps", "thrust_n", "
 
 
 @pytest.mark.parametrize("stem,ids", [("dc19_random_walk_large_small_02", ("cf102", "cf50")),
-                                      ("dc20_random_walk_ssl_04", ("cf50", "cf52", "cf101"))])
-def test_mixed_flights_downwash_first_with_the_registry_masses(real_data_dir, stem, ids):
-    """Large (Parrot frame, 67 g) and small (32 g) drones: masses from params/vehicles.yaml, one jet amplitude
-    per ordered type pair (each pushing down), downwash first by consequence although motor lag carries more
-    of the force variance (measured: large-small 49 % vs 29 %, ssl 39 % vs 12 %)."""
+                                      ("dc20_random_walk_ssl_04", ("cf50", "cf52", "cf101")),
+                                      ("dc20_random_walk_sss_00", ("cf50", "cf51", "cf52"))])
+def test_n_drone_flights_downwash_first_with_the_registry_masses_and_lags(real_data_dir, stem, ids):
+    """Large (Parrot frame, 67 g) and small (32 g) drones, and three small ones: masses from
+    params/vehicles.yaml, one jet amplitude per ordered type pair (each pushing down), downwash first by
+    consequence. The nominal thrust passes through each type's known motor lag (a stock CF2.1: the authors'
+    0.84/0.16 at 100 Hz, tau = -0.01/ln 0.84 = 57 ms): without it the three-small-drone flight ranked motor
+    lag first (fitted 0.09 s against a nominal model with no lag); with it, what lag is left moves the drone
+    less than the jets (measured: downwash cuts the q99 open-loop error 7.7 -> 6.1 cm, the lag-like rest,
+    fitted as a 0.1 s pose latency, 7.7 -> 7.1 cm)."""
     diag = diagnose(_flights(real_data_dir, stem, ids))
     masses = {v["drone"]: v["mass_kg"] for v in diag.vehicles}
     assert all(masses[i] == (0.067 if i.startswith("cf10") else 0.032) for i in ids)
+    lags = {v["drone"]: v["nominal_motor_lag_s"] for v in diag.vehicles}
+    assert all(lags[i] > 0 for i in ids)
+    assert all(lags[i] == pytest.approx(-0.01 / math.log(0.84), rel=0.01) for i in ids if not i.startswith("cf10"))
     top = diag.ranking[0]
     assert top.effect == "downwash"
     amplitudes = {k: v for k, v in top.params.items() if k.startswith("amplitude_")}
-    assert "amplitude_cf21_parrot_over_cf21_stock_n" in amplitudes and all(v > 0 for v in amplitudes.values())
+    assert all(v > 0 for v in amplitudes.values())
+    if any(i.startswith("cf10") for i in ids):
+        assert "amplitude_cf21_parrot_over_cf21_stock_n" in amplitudes

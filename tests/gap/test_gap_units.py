@@ -174,3 +174,33 @@ def test_cross_flight_unexplained_share_is_measured():
     pos = np.stack([0.6 * np.sin(0.4 * t), np.zeros_like(t), np.full_like(t, 0.5)], axis=1)
     diag = diagnose([fit_on], eval_flights=[_moving_flight("cf9", t, pos, force_fn=gust, seed=1)])
     assert diag.unexplained_fraction > 0.5
+
+
+def test_nominal_thrust_passes_through_the_registry_motor_lag():
+    """A Neural-Swarm stock CF2.1 whose rotors follow the PWM thrust through the authors' lag
+    (thrust[k+1] = 0.84 thrust[k] + 0.16 cmd[k] at 100 Hz, data README): with that lag in the nominal model
+    the residual nearly vanishes; the same flight read as IMRCLab (thrust from measured rotor speeds, which
+    already lag) gets no lag. Tolerance 5 %: the registry's 0.057 s rounds the authors' -0.01/ln(0.84) = 0.0574 s
+    (measured 0.3 %); a doubled or halved lag leaves 36 % or 30 %."""
+    rng = np.random.default_rng(3)
+    n, m = 3000, 0.032
+    t = np.arange(n) * 0.01
+    cmd = m * 9.81 * (1.0 + 0.1 * np.sin(2 * np.pi * 1.7 * t) + 0.05 * rng.standard_normal(n))
+    true = np.empty(n)
+    true[0] = cmd[0]
+    for k in range(n - 1):
+        true[k + 1] = 0.84 * true[k] + 0.16 * cmd[k]
+    acc = np.zeros((n, 3))
+    acc[:, 2] = true / m
+
+    def residual_rms_n(source):
+        data = build_gap_data([FlightData("cf50", t, np.tile([0.0, 0.0, 0.5], (n, 1)),
+                                          np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)), np.zeros((n, 3)), m, thrust_n=cmd,
+                                          acceleration_mps2=acc, source=source, vehicle_type="cf21_stock")])
+        return data.nominal_lag_s, float(np.sqrt(np.mean(data.residual_n[:, 2] ** 2)))
+
+    (lag,), lagged = residual_rms_n("neural_swarm")
+    (none,), unlagged = residual_rms_n("imrclab")
+    assert lag == pytest.approx(0.057) and none == 0.0
+    assert unlagged == pytest.approx(float(np.sqrt(np.mean((true - cmd) ** 2))), rel=0.05)
+    assert lagged < 0.05 * unlagged
