@@ -41,6 +41,11 @@
     consequence_quantile: 0.99      # ... at this quantile of the start rows: brief strong pushes (a pass under a drone) are what a mean dilutes
     # how far it shrinks
     horizons_steps: [1, 10, 25]     # k-step open-loop prediction error at these k (samples)
-    sim_rerun: true                 # re-run tracked flights in SwarmSim (rates: timing.yaml) with the fitted effects as external forces
+    sim_rerun: true                 # re-run tracked flights in SwarmSim (control rate: timing.yaml) with the fitted effects as external forces
     rerun_margin_s: 1.0             # the re-run flies the span all drones are airborne, less this at each end (s)
     rerun_min_span_s: 2.0           # shorter spans are skipped (the report says why)
+    # The re-run's physics rate (a multiple of the 100 Hz control rate). Against timing.yaml's 500 Hz it shifts the
+    # dc19 tracking RMS by 0.03-0.05 cm, every effect alike (before - after within 0.012 cm), at 1/5 of the steps:
+    # the onboard PID runs at the control rate and its command is held over the period anyway; finer physics steps
+    # only refine the rigid-body integration, by the amount measured.
+    rerun_physics_rate_hz: 100.0

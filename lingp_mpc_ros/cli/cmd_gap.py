@@ -9,14 +9,14 @@ from pathlib import Path
 def _real_tracking(paths, flights, sim_config_path, params, fd_params):
     """Tracking re-run for logs with a reference: the sim flies it, with the effects it is given.
 
-    Returns ``(callable or None, note)``: the callable maps fitted effects to the sim-vs-real
+    Returns ``(TrackingRerun or None, note)``: the re-run maps fitted effects to the sim-vs-real
     tracking difference RMS (m); ``None`` with a note saying why the re-run is skipped.
     """
     import numpy as np
 
     from lingp_mpc_ros.gap.dataset import build_gap_data
     from lingp_mpc_ros.gap.reference import reference_from_csv
-    from lingp_mpc_ros.gap.simrun import sim_tracking_rms
+    from lingp_mpc_ros.gap.simrun import TrackingRerun
 
     t0 = min(float(f.t_s[0]) for f in flights)
     refs = {}
@@ -46,9 +46,10 @@ def _real_tracking(paths, flights, sim_config_path, params, fd_params):
     drones = {f"cf{i + 1}": {"model": f.vehicle_type or "cf2x", "mass_kg": f.mass_kg,
                              "motor_tau_s": data.nominal_lag_s[i],
                              "start_position_m": [float(c) for c in start[i]]} for i, f in enumerate(flights)}
-    config = load_sim_config(sim_config_path, overrides=all_effects_off({"drones": drones}))
+    rates = {"physics_rate_hz": params.rerun_physics_rate_hz}
+    config = load_sim_config(sim_config_path, overrides=all_effects_off({"drones": drones, **rates}))
     tracks = {f.name: (f.t_s - t0, f.position_m) for f in flights}
-    return (lambda fitted: sim_tracking_rms(config, tracks, refs, fitted, span)), ""
+    return TrackingRerun(config, tracks, refs, span), ""
 
 
 def _registry_for(path, vehicles):
@@ -110,7 +111,11 @@ def _diagnose(args) -> int:
     else:
         tracking, note = _real_tracking(args.real, flights, args.sim_config, params, fd_params)
         notes += [note] if note else []
-    diag = diagnose(flights, params, fd_params=fd_params, tracking=tracking, notes=notes)
+    try:
+        diag = diagnose(flights, params, fd_params=fd_params, tracking=tracking, notes=notes)
+    finally:
+        if tracking is not None:
+            tracking.close()
     cross = None
     if args.eval:
         other = [f for p in args.eval for f in load(p)]

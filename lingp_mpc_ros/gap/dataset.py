@@ -129,6 +129,13 @@ class GapData:
         """(N, K) vehicle type name of each neighbour."""
         return np.asarray(self.vehicle_types, dtype=object)[self.neighbour_drone]
 
+    def take(self, rows: np.ndarray) -> "GapData":
+        """The rows selected by the boolean mask ``rows`` (for per-row computations: segments are cut)."""
+        rows = np.asarray(rows, dtype=bool)
+        per_row = {f.name: getattr(self, f.name)[rows] for f in dataclasses.fields(self)
+                   if f.name not in ("names", "sources", "vehicle_types", "nominal_lag_s")}
+        return dataclasses.replace(self, **per_row)
+
     def with_test(self, test: np.ndarray) -> "GapData":
         """The same rows with another held-out mask."""
         return dataclasses.replace(self, test=np.asarray(test, dtype=bool))

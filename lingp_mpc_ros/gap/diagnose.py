@@ -12,8 +12,9 @@ Ranking is by consequence, not by force variance: a fast, zero-mean force (a mot
 carry much of the residual's variance and still barely move the drone, while a brief strong push
 (a neighbour's jet) throws it off its path. Each selected effect is scored by how much it alone,
 added to the nominal model, cuts the held-out open-loop position error over the controller's
-horizon (``consequence_horizon_s``) and, with a simulator re-run, the tracking difference; effects
-are ranked by the first. The error is taken at a high quantile (``consequence_quantile``) over
+horizon (``consequence_horizon_s``); effects are ranked by it. With a simulator re-run the first-ranked
+effect is also flown alone, which confirms it in closed loop (the others' re-runs could not change the
+ranking, and each costs a simulated flight). The error is taken at a high quantile (``consequence_quantile``) over
 the start rows, not as a mean: a pass under another drone or a dip to the ground lasts a few
 percent of a flight and is what throws the drone off its path; a mean dilutes it. The
 force-variance share stays in the report as a second column.
@@ -62,7 +63,8 @@ class RankedEffect:
         ``consequence_quantile`` of the start rows, of the nominal model and of the nominal model
         plus this effect alone.
     tracking_alone_cm
-        Sim-vs-real tracking difference RMS (cm) with this effect alone (NaN without a re-run).
+        Sim-vs-real tracking difference RMS (cm) with this effect alone (NaN without a re-run, and for
+        every effect but the first-ranked: the open-loop error ranks, so their re-runs are not flown).
     """
 
     effect: str
@@ -173,8 +175,9 @@ def diagnose(flights: Sequence[FlightData], params: Optional[GapParams] = None,
         Candidate effects (default: :func:`~lingp_mpc_ros.gap.effects.default_library`).
     tracking
         Optional callable (fitted effects) -> sim-vs-real tracking difference RMS (m) of a simulator
-        re-run with those effects (see :mod:`lingp_mpc_ros.gap.simrun`); called without effects
-        (``gap_before``), with all (``gap_after``) and with each alone (the ranking's second column).
+        re-run with those effects (see :mod:`lingp_mpc_ros.gap.simrun`; it need not fly a set of
+        forces twice); called without effects (``gap_before``), with all (``gap_after``) and with the
+        first-ranked alone.
     notes
         Lines for the report (e.g. why the re-run was skipped).
     """
@@ -233,24 +236,23 @@ def diagnose(flights: Sequence[FlightData], params: Optional[GapParams] = None,
             message = f"explained by {', '.join(f.name for f in fitted)}"
     before = gap_metrics(ev_data, None, test, params.horizons_steps)
     after = gap_metrics(ev_data, predict_effects(fitted_report, ev_data), test, params.horizons_steps)
-    tracked: dict = {}
     if tracking is not None:
-        tracked = {(): tracking([]), tuple(f.name for f in fitted_report): tracking(fitted_report)}
-        before["tracking_rms_cm"] = tracked[()] * 100.0
-        after["tracking_rms_cm"] = tracked[tuple(f.name for f in fitted_report)] * 100.0
+        before["tracking_rms_cm"] = tracking([]) * 100.0
+        after["tracking_rms_cm"] = tracking(fitted_report) * 100.0
     k = consequence_steps(ev_data, params.consequence_horizon_s)
     nominal_cm = openloop_quantile_cm(ev_data, k, None, test, params.consequence_quantile)
     ranked = []
     for f, g in zip(fitted_report, gains):
         alone_cm = openloop_quantile_cm(ev_data, k, f.predict(ev_data), test, params.consequence_quantile)
-        track_alone = float("nan")
-        if tracking is not None:
-            key = (f.name,)
-            track_alone = (tracked[key] if key in tracked else tracking([f])) * 100.0
         ranked.append(RankedEffect(f.name, float(g / systematic) if systematic > 0 else 0.0, float(g), f.params(),
                                    f.params_std(), f.gain_z(), f.effect.summary, tuple(f.effect.aliases),
-                                   nominal_cm, alone_cm, track_alone))
+                                   nominal_cm, alone_cm))
     ranking = tuple(sorted(ranked, key=lambda r: -np.nan_to_num(r.openloop_gain_cm, nan=-np.inf)))
+    if tracking is not None and ranking:
+        # The re-run confirms the effect named as the cause in closed loop. The others' re-runs could not
+        # change the ranking (the open-loop error ranks) and would cost one simulated flight each.
+        top = next(f for f in fitted_report if f.name == ranking[0].effect)
+        ranking = (dataclasses.replace(ranking[0], tracking_alone_cm=tracking([top]) * 100.0),) + ranking[1:]
     if verdict in (EXPLAINED, PARTLY):  # name the effects in the order of their consequence
         message = message.replace(", ".join(f.name for f in fitted), ", ".join(r.effect for r in ranking), 1)
     return GapDiagnosis(

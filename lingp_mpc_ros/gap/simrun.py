@@ -58,10 +58,22 @@ def _instant_data(state, thrust_n: np.ndarray, mass_kg: np.ndarray, ground_z_m: 
 def effect_hook(fitted: FittedEffect, thrust_of: Callable[[], np.ndarray], mass_kg: np.ndarray,
                 physics_dt_s: float, ground_z_m: float = 0.0,
                 vehicle_types: Optional[Sequence[str]] = None) -> Callable:
-    """A SwarmSim external force for one fitted effect.
+    """A SwarmSim external force for one fitted effect (see :func:`effects_hook`)."""
+    return effects_hook([fitted], thrust_of, mass_kg, physics_dt_s, ground_z_m, vehicle_types)
+
+
+def effects_hook(fitted: Sequence[FittedEffect], thrust_of: Callable[[], np.ndarray], mass_kg: np.ndarray,
+                 physics_dt_s: float, ground_z_m: float = 0.0,
+                 vehicle_types: Optional[Sequence[str]] = None) -> Callable:
+    """One SwarmSim external force: the sum of the fitted effects' forces.
+
+    The swarm's state is turned into rows once per physics step for all effects (the re-run's
+    cost is per-call overhead at two or three drones, not arithmetic).
 
     Parameters
     ----------
+    fitted
+        Force effects (measurement effects such as mocap latency are the caller's to leave out).
     thrust_of
         Callable returning the current (N,) total rotor thrust (N) of every drone.
     mass_kg
@@ -73,33 +85,37 @@ def effect_hook(fitted: FittedEffect, thrust_of: Callable[[], np.ndarray], mass_
     """
     mass = np.asarray(mass_kg, dtype=float)
     types = tuple(vehicle_types) if vehicle_types is not None else ("unknown",) * mass.size
-    if fitted.name == "motor_lag":
-        tau = float(fitted.shape[0])
-        gain = float(fitted.gains[0])
-        alpha = math.exp(-physics_dt_s / tau)
-        state = {"lagged": None}
-
-        def lag_hook(t_s, swarm):
-            thrust = np.asarray(thrust_of(), dtype=float)
-            if state["lagged"] is None:
-                state["lagged"] = thrust.copy()
-            out = quaternion_to_matrix(np.asarray(swarm.quaternion_xyzw))[:, :, 2] * \
-                (gain * (state["lagged"] - thrust))[:, None]
-            state["lagged"] = alpha * state["lagged"] + (1.0 - alpha) * thrust
-            return out
-
-        return lag_hook
+    forces = [_lag_force(f, physics_dt_s) if f.name == "motor_lag" else f.predict for f in fitted]
 
     def hook(t_s, swarm):
         data = _instant_data(swarm, np.asarray(thrust_of(), dtype=float), mass, ground_z_m, types)
-        return fitted.predict(data)
+        return sum(force(data) for force in forces)
 
     return hook
 
 
-def sim_tracking_rms(config, flights_positions: Mapping[str, tuple], references: Mapping[str, Reference],
-                     fitted: Sequence[FittedEffect], t_span_s: tuple, seed: int = 0) -> float:
-    """RMS distance (m) between simulated and logged positions when the sim tracks the logged references.
+def _lag_force(fitted: FittedEffect, physics_dt_s: float) -> Callable[[GapData], np.ndarray]:
+    """Motor lag with memory: gain (lagged - thrust) along body z, the lagged thrust filtered step by step."""
+    tau = float(fitted.shape[0])
+    gain = float(fitted.gains[0])
+    alpha = math.exp(-physics_dt_s / tau)
+    state = {"lagged": None}
+
+    def force(data: GapData) -> np.ndarray:
+        thrust = data.thrust_n
+        if state["lagged"] is None:
+            state["lagged"] = thrust.copy()
+        out = data.body_z * (gain * (state["lagged"] - thrust))[:, None]
+        state["lagged"] = alpha * state["lagged"] + (1.0 - alpha) * thrust
+        return out
+
+    return force
+
+
+class TrackingRerun:
+    """Re-runs of a tracked flight in one simulator (reset between runs), one call per set of effects.
+
+    The references and the logged positions are sampled at the re-run's control instants once.
 
     Parameters
     ----------
@@ -109,51 +125,93 @@ def sim_tracking_rms(config, flights_positions: Mapping[str, tuple], references:
         Drone name -> (t_s (M,), position_m (M, 3)) of the logged flight (flight clock).
     references
         Drone name -> :class:`Reference`; the i-th entry flies as the config's i-th drone.
-    fitted
-        Effects added as external forces (measurement effects are skipped).
     t_span_s
         (start, end) of the re-run on the flight clock.
     """
-    from sim_bridge.commands import SetpointCommand
-    from sim_bridge.swarm_sim import Scenario, SwarmSim
 
-    names = list(references)
-    sim_names = list(config.drone_names)[: len(names)]
-    t0, t1 = t_span_s
-    start = {sn: tuple(float(c) for c in np.array([np.interp(t0, *_col(flights_positions[n], i)) for i in range(3)]))
-             for sn, n in zip(sim_names, names)}
-    sim = SwarmSim(config)
-    try:
-        sim.reset(Scenario(start_position_m=start, hover_start=True), seed=seed)
-        kf = np.array([d.params.kf_n_per_radps2 for d in config.drones])
-        mass = np.array([d.params.mass_kg for d in config.drones])
-        for k, f in enumerate(fitted):
-            if f.name in MEASUREMENT_EFFECTS:
-                continue
-            sim.add_external_force(f"gap_{k}_{f.name}", effect_hook(
-                f, lambda: kf * np.sum(sim.rotor_speed_radps ** 2, axis=1), mass, config.physics_dt_s,
-                vehicle_types=[d.vehicle_type for d in config.drones]))
+    def __init__(self, config, flights_positions: Mapping[str, tuple], references: Mapping[str, Reference],
+                 t_span_s: tuple, seed: int = 0) -> None:
+        names = list(references)
+        self._config, self._seed = config, seed
+        self._sim_names = list(config.drone_names)[: len(names)]
+        t0, t1 = t_span_s
         steps = int((t1 - t0) / config.control_dt_s)
+        # command of step k at t0 + k dt; its result is compared with the log at t0 + (k + 1) dt
+        t_cmd = t0 + np.arange(steps) * config.control_dt_s
+        t_res = t_cmd + config.control_dt_s
+        self._setpoints = []
+        for n in names:
+            ref = references[n]
+            p = _interp_rows(t_cmd, ref.t_s, ref.position_m)
+            v = _interp_rows(t_cmd, ref.t_s, ref.velocity_mps) if ref.velocity_mps is not None else None
+            self._setpoints.append((p, v))
+        self._logged, self._inside = [], []
+        for n in names:
+            tl, pl = flights_positions[n]
+            self._logged.append(_interp_rows(t_res, tl, pl))
+            self._inside.append((t_res >= tl[0]) & (t_res <= tl[-1]))
+        self._start = {sn: tuple(float(c) for c in _interp_rows(np.array([t0]), *flights_positions[n])[0])
+                       for sn, n in zip(self._sim_names, names)}
+        self._steps = steps
+        self._sim = None
+        self._flown: dict = {}
+
+    def __call__(self, fitted: Sequence[FittedEffect]) -> float:
+        """RMS distance (m) between simulated and logged positions with ``fitted`` as external forces.
+
+        A set of force effects flown before is not flown again (measurement effects change nothing).
+        """
+        forces = [f for f in fitted if f.name not in MEASUREMENT_EFFECTS]
+        key = tuple(sorted(id(f) for f in forces))
+        if key not in self._flown:
+            self._flown[key] = self._fly(forces)
+        return self._flown[key]
+
+    def _fly(self, forces: Sequence[FittedEffect]) -> float:
+        from sim_bridge.commands import SetpointCommand
+        from sim_bridge.swarm_sim import Scenario, SwarmSim
+
+        config = self._config
+        if self._sim is None:
+            self._sim = SwarmSim(config)
+        sim = self._sim
+        for name in sim.external_forces:
+            sim.remove_external_force(name)
+        sim.reset(Scenario(start_position_m=self._start, hover_start=True), seed=self._seed)
+        if forces:
+            kf = np.array([d.params.kf_n_per_radps2 for d in config.drones])
+            mass = np.array([d.params.mass_kg for d in config.drones])
+            sim.add_external_force("gap_effects", effects_hook(
+                forces, lambda: kf * np.sum(sim.rotor_speed_radps ** 2, axis=1), mass, config.physics_dt_s,
+                vehicle_types=[d.vehicle_type for d in config.drones]))
         sq, count = 0.0, 0
-        for _ in range(steps):
-            t = t0 + sim.time_s
-            cmds = {}
-            for sn, n in zip(sim_names, names):
-                p, v = references[n].at(t)
-                cmds[sn] = SetpointCommand(p, v)
+        for k in range(self._steps):
+            cmds = {sn: SetpointCommand(p[k], None if v is None else v[k])
+                    for sn, (p, v) in zip(self._sim_names, self._setpoints)}
             res = sim.step(cmds)
-            t_now = t0 + res.t_s
-            for i, n in enumerate(names):
-                tl, pl = flights_positions[n]
-                if tl[0] <= t_now <= tl[-1]:
-                    logged = np.array([np.interp(t_now, tl, pl[:, c]) for c in range(3)])
-                    sq += float(np.sum((res.states.position_m[i] - logged) ** 2))
+            for i, (logged, inside) in enumerate(zip(self._logged, self._inside)):
+                if inside[k]:
+                    sq += float(np.sum((res.states.position_m[i] - logged[k]) ** 2))
                     count += 1
         return math.sqrt(sq / max(count, 1))
+
+    def close(self) -> None:
+        if self._sim is not None:
+            self._sim.close()
+            self._sim = None
+
+
+def sim_tracking_rms(config, flights_positions: Mapping[str, tuple], references: Mapping[str, Reference],
+                     fitted: Sequence[FittedEffect], t_span_s: tuple, seed: int = 0) -> float:
+    """RMS distance (m) between simulated and logged positions when the sim tracks the logged references
+    with ``fitted`` as external forces (one :class:`TrackingRerun`; measurement effects are skipped)."""
+    rerun = TrackingRerun(config, flights_positions, references, t_span_s, seed)
+    try:
+        return rerun(fitted)
     finally:
-        sim.close()
+        rerun.close()
 
 
-def _col(track: tuple, i: int) -> tuple[np.ndarray, np.ndarray]:
-    t, p = track
-    return t, p[:, i]
+def _interp_rows(t: np.ndarray, t_log: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """(len(t), C) values of the (M, C) series at times ``t`` (linear, held at the ends)."""
+    return np.stack([np.interp(t, t_log, values[:, c]) for c in range(values.shape[1])], axis=1)

@@ -63,14 +63,14 @@ def test_benchmark_cli_writes_the_summary_and_the_real_cross_flight_validation(r
 
 
 def test_vehicle_option_types_the_log(real_data_dir, tmp_path, capsys):
-    """``--vehicle cf50=cf21_parrot`` diagnoses the log as the 67 g Parrot-frame drone (mass and thrust
-    polynomial of that type); a type the registry lacks, or a name no log carries, exits 2 naming it."""
+    """``--vehicle cf50=cf21_parrot`` diagnoses the log as the 67 g Parrot-frame drone (mass, thrust
+    polynomial and known motor lag of that type: 0.04 s in params/vehicles.yaml); a type the registry lacks, or a name no log carries, exits 2 naming it."""
     log = str(real_data_dir / "neural-swarm" / "dc20_takeoff_landing_small_00_cf50.csv")
     out = tmp_path / "gap"
     assert main(["gap", "diagnose", "--real", log, "--vehicle", "cf50=cf21_parrot", "--no-sim-rerun", "--no-plots",
                  "--out", str(out)]) == 0
     report = json.loads((out / "report.json").read_text())
-    assert report["vehicles"] == [{"drone": "cf50", "type": "cf21_parrot", "mass_kg": 0.067}]
+    assert report["vehicles"] == [{"drone": "cf50", "type": "cf21_parrot", "mass_kg": 0.067, "nominal_motor_lag_s": 0.04}]
     assert "simulator re-run off" in report["notes"][0]
     capsys.readouterr()
     assert main(["gap", "diagnose", "--real", log, "--vehicle", "cf50=cf99_nothing", "--out", str(out)]) == 2

@@ -88,7 +88,8 @@ def test_motor_lag_hook_is_the_exact_step_response():
     thrust = {"now": np.array([0.3])}
     hook = effect_hook(FittedEffect(MotorLag(), (tau,), np.array([gain]), np.zeros(2), {}), lambda: thrust["now"],
                        np.array([0.03]), dt)
-    tilted = SimpleNamespace(quaternion_xyzw=np.array([[math.sin(0.1), 0.0, 0.0, math.cos(0.1)]]))  # roll 0.2 rad
+    tilted = SimpleNamespace(names=("cf1",), t_s=0.0, position_m=np.array([[0.0, 0.0, 0.5]]), velocity_mps=np.zeros((1, 3)),
+                             quaternion_xyzw=np.array([[math.sin(0.1), 0.0, 0.0, math.cos(0.1)]]))  # roll 0.2 rad
     body_z = np.array([0.0, -math.sin(0.2), math.cos(0.2)])
     np.testing.assert_allclose(hook(0.0, tilted), 0.0, atol=1e-15)  # at rest before the step
     thrust["now"] = np.array([0.4])

@@ -14,6 +14,7 @@ import itertools
 from typing import Mapping, Optional, Sequence
 
 import numpy as np
+from scipy.fft import next_fast_len
 from scipy.optimize import least_squares
 
 from lingp_mpc_ros.gap.dataset import GapData
@@ -22,22 +23,29 @@ from lingp_mpc_ros.gap.dataset import GapData
 def autocorrelation_inflation(residual: np.ndarray, segment: np.ndarray, max_lag: int = 60) -> float:
     """Variance inflation 1 + 2 sum rho_k of a residual series (N,) or (N, C), summed until rho turns negative.
 
-    The lagged products are taken only within a segment.
+    The lagged products are taken only within a run of equal ``segment`` ids (by FFT, per run).
     """
     r = np.asarray(residual, dtype=float)
     if r.ndim == 1:
         r = r[:, None]
     r = r - r.mean(axis=0)
     var = np.sum(r * r)
+    n_lag = min(max_lag, r.shape[0] - 1)
     if var <= 0 or r.shape[0] < 3:
         return 1.0
+    lagged = np.zeros(n_lag)  # sum over rows and channels of r[t] r[t + k], k = 0 .. n_lag - 1
+    for part in np.split(r, np.flatnonzero(np.diff(segment) != 0) + 1):
+        m = min(part.shape[0], n_lag)
+        if m < 2:
+            continue
+        nfft = next_fast_len(2 * part.shape[0])
+        spectrum = np.fft.rfft(part, nfft, axis=0)
+        lagged[:m] += np.fft.irfft(spectrum * np.conj(spectrum), nfft, axis=0)[:m].sum(axis=1)
     total = 1.0
-    for lag in range(1, min(max_lag, r.shape[0] - 1)):
-        same = segment[lag:] == segment[:-lag]
-        rho = float(np.sum((r[lag:] * r[:-lag])[same])) / var
+    for rho in lagged[1:] / var:
         if rho <= 0:
             break
-        total += 2.0 * rho
+        total += 2.0 * float(rho)
     return float(total)
 
 
@@ -112,6 +120,11 @@ class CandidateEffect:
         Per gain, (low, high) where physics fixes a sign or a size (empty: unbounded).
     aliases
         Names of effects that are indistinguishable from this one in the force channel.
+    memoryless
+        The force of a row depends on that row alone (no filter along the segment): the fit then
+        evaluates the basis on the rows it fits only.
+    channels
+        World axes the force can act on; the basis is zero on the others for every shape.
     """
 
     name: str = "effect"
@@ -122,10 +135,16 @@ class CandidateEffect:
     shape_bounds: tuple = ()
     gain_bounds: tuple = ()
     aliases: tuple = ()
+    memoryless: bool = True
+    channels: tuple = (0, 1, 2)
 
     def applicable(self, data: GapData) -> bool:
         """Whether the flight carries what the effect needs (neighbours, voltage, ...)."""
         return True
+
+    def active(self, data: GapData) -> np.ndarray:
+        """(N,) rows where the basis can be non-zero for some shape (default: all)."""
+        return np.ones(len(data), dtype=bool)
 
     def constants(self, data: GapData, rows: np.ndarray) -> dict[str, float]:
         """Data-derived constants fixed at fit time (default: none)."""
@@ -137,16 +156,33 @@ class CandidateEffect:
 
     # ------------------------------------------------------------------ fitting
     def fit(self, data: GapData, target_n: np.ndarray, rows: np.ndarray) -> Optional[FittedEffect]:
-        """Fit to ``target_n`` (N, 3) on ``rows`` (boolean mask); None if the basis is empty there."""
+        """Fit to ``target_n`` (N, 3) on ``rows`` (boolean mask); None if the basis is empty there.
+
+        Only the entries where the basis can be non-zero (:meth:`active` rows, ``channels``) enter the
+        least squares: elsewhere the residual is the target whatever the parameters, a constant that
+        changes neither the minimiser nor the Jacobian. The residual variance and its autocorrelation
+        are taken over every entry of ``rows``.
+        """
         rows = np.asarray(rows, dtype=bool)
         if rows.sum() < 10:
             return None
         consts = self.constants(data, rows)
-        y = target_n[rows].reshape(-1)
+        fit_rows = rows & self.active(data)
+        if not fit_rows.any():
+            return None
+        view = data.take(fit_rows) if self.memoryless else data
+        ch = list(self.channels)
+        n_gain = len(self.gain_names)
+
+        def basis(shape) -> np.ndarray:
+            b = self.basis(view, shape, consts)
+            return (b if self.memoryless else b[fit_rows])[:, ch].reshape(-1, n_gain)
+
+        y = target_n[fit_rows][:, ch].reshape(-1)
         best = None
         grid = list(itertools.product(*self.shape_grid)) if self.shape_names else [()]
         for shape in grid:
-            x = self.basis(data, shape, consts)[rows].reshape(-1, len(self.gain_names))
+            x = basis(shape)
             if not np.any(x):
                 continue
             gains = self._solve_gains(x, y)
@@ -159,8 +195,7 @@ class CandidateEffect:
         n_shape = len(self.shape_names)
 
         def resid(theta: np.ndarray) -> np.ndarray:
-            b = self.basis(data, theta[:n_shape], consts)[rows].reshape(-1, len(self.gain_names))
-            return b @ theta[n_shape:] - y
+            return basis(theta[:n_shape]) @ theta[n_shape:] - y
 
         theta0 = np.concatenate([np.asarray(shape, dtype=float), gains])
         if n_shape:
@@ -169,19 +204,25 @@ class CandidateEffect:
             hi = np.concatenate([[b[1] for b in self.shape_bounds], ghi])
             theta0 = np.clip(theta0, lo + 1e-12, hi - 1e-12)
             sol = least_squares(resid, theta0, bounds=(lo, hi), x_scale="jac", max_nfev=60)
-            theta, jac, r = sol.x, sol.jac, sol.fun
+            theta, jac, r_fit = sol.x, sol.jac, sol.fun
         else:
             theta = theta0
-            jac = self.basis(data, (), consts)[rows].reshape(-1, len(self.gain_names))
-            r = resid(theta)
+            jac = basis(())
+            r_fit = resid(theta)
+        # every entry of rows: the target itself where the basis is zero
+        r = -target_n[rows]
+        sub = fit_rows[rows]
+        r_sub = r[sub]
+        r_sub[:, ch] = r_fit.reshape(-1, len(ch))
+        r[sub] = r_sub
         dof = max(r.size - theta.size, 1)
-        sigma2 = float(r @ r) / dof
-        inflation = autocorrelation_inflation(r.reshape(-1, 3), data.segment[rows])
+        sigma2 = float(np.sum(r * r)) / dof
+        inflation = autocorrelation_inflation(r, data.segment[rows])
         cov = np.linalg.pinv(jac.T @ jac) * sigma2 * inflation
         std = np.sqrt(np.maximum(np.diag(cov), 0.0))
         # Presence test: the gains' standard errors with the shape held at its fit (the shape-gain
         # trade-off inflates the joint errors without making the effect less present).
-        xb = self.basis(data, theta[:n_shape], consts)[rows].reshape(-1, len(self.gain_names))
+        xb = basis(theta[:n_shape])
         gain_std = np.sqrt(np.maximum(np.diag(np.linalg.pinv(xb.T @ xb)) * sigma2 * inflation, 0.0))
         return FittedEffect(self, tuple(float(v) for v in theta[:n_shape]), theta[n_shape:], std, consts,
                             gain_std)

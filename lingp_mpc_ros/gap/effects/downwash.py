@@ -37,8 +37,14 @@ class Downwash(CandidateEffect):
         if self.pairs and len(self.pairs) > 1:
             self.gain_names = tuple(f"amplitude_{a}_over_{b}_n" for a, b in self.pairs)
 
+    channels = (2,)  # the jet pushes along the vertical only
+
     def applicable(self, data) -> bool:
         return data.neighbour_d_m.shape[1] > 0
+
+    def active(self, data) -> np.ndarray:
+        """Rows with a neighbour above (tanh(0) = 0: nobody above, no jet)."""
+        return np.any(data.neighbour_d_m[..., 2] > 0.0, axis=1)
 
     def fit(self, data, target_n, rows):
         if self.pairs is None:

@@ -18,6 +18,7 @@ class MocapLatency(CandidateEffect):
     shape_grid = ((0.005, 0.01, 0.02, 0.035, 0.06),)
     shape_bounds = ((0.001, 0.2),)
     gain_bounds = ((0.0, 2.0),)  # a late pose, never an early one
+    memoryless = False  # a delay along each segment
 
     def basis(self, data, shape, constants):
         (tau,) = shape

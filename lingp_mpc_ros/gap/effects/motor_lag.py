@@ -17,6 +17,7 @@ class MotorLag(CandidateEffect):
     shape_grid = ((0.01, 0.02, 0.04, 0.07, 0.12),)
     shape_bounds = ((0.002, 0.3),)
     gain_bounds = ((0.0, 2.0),)  # a lag delays the thrust, it never leads it
+    memoryless = False  # a filter along each segment
 
     def basis(self, data, shape, constants):
         (tau,) = shape
