@@ -96,3 +96,18 @@ def test_motor_lag_hook_is_the_exact_step_response():
     for k in range(60):
         lagged = 0.4 - 0.1 * math.exp(-k * dt / tau)
         np.testing.assert_allclose(hook(dt * (k + 1), tilted)[0], gain * (lagged - 0.4) * body_z, rtol=1e-12)
+
+
+def test_coarse_physics_rerun_keeps_the_figures(flights):
+    """The diagnosis re-runs at 100 Hz physics (params/gap.yaml), the log here was flown at 500 Hz: the
+    re-run with the hidden force stays within 1 mm of the log (measured 0.65 mm, the coarser integration's
+    own error, against the 18.8 mm the force makes) and without it within 2 % of the 500 Hz figure
+    (measured 0.4 %)."""
+    config, ref, logged, _ = flights
+    coarse = load_sim_config(overrides=all_effects_off({
+        "physics_rate_hz": 100.0, "control_rate_hz": 100.0, "mocap": {"rate_hz": 100.0},
+        "drones": {"cf1": {"model": "cf2x", "start_position_m": [0.0, 0.0, 0.5]}}}))
+    tracks, refs, span = {"cf1": logged}, {"cf1": ref}, (T0_S, T0_S + 2.5)
+    assert sim_tracking_rms(coarse, tracks, refs, [_bias(BIAS_N)], span) < 1e-3
+    fine = sim_tracking_rms(config, tracks, refs, [], span)
+    assert sim_tracking_rms(coarse, tracks, refs, [], span) == pytest.approx(fine, rel=0.02)
