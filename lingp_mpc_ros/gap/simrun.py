@@ -38,21 +38,25 @@ class Reference:
         return p, v
 
 
-def _instant_data(state, thrust_n: np.ndarray, mass_kg: np.ndarray, ground_z_m: float,
-                  vehicle_types: Sequence[str]) -> GapData:
-    n = len(state.names)
-    pos = np.asarray(state.position_m, dtype=float)
-    rot = quaternion_to_matrix(np.asarray(state.quaternion_xyzw, dtype=float))
-    d = pos[None, :, :] - pos[:, None, :]
-    others = np.array([[j for j in range(n) if j != i] for i in range(n)], dtype=int).reshape(n, n - 1)
-    neighbour = d[np.arange(n)[:, None], others] if n > 1 else np.zeros((n, 0, 3))
-    spec = rot[:, :, 2] * (thrust_n / mass_kg)[:, None]
-    return GapData(names=tuple(state.names), drone=np.arange(n), segment=np.arange(n), t_s=np.full(n, state.t_s),
-                   position_m=pos, velocity_mps=np.asarray(state.velocity_mps, dtype=float), rotation=rot,
-                   thrust_n=thrust_n, mass_kg=mass_kg, specific_accel_mps2=spec, residual_n=np.zeros((n, 3)),
-                   neighbour_d_m=neighbour, height_m=pos[:, 2] - ground_z_m, vbat_v=np.full(n, np.nan),
-                   dt_s=np.full(n, 0.01), test=np.zeros(n, dtype=bool), sources=("sim",) * n,
-                   vehicle_types=tuple(vehicle_types), neighbour_drone=others)
+class _SwarmRows:
+    """The swarm's state now as diagnosis rows (one per drone); what does not change is built once."""
+
+    def __init__(self, mass_kg: np.ndarray, ground_z_m: float, vehicle_types: Sequence[str]) -> None:
+        n = mass_kg.size
+        self._others = np.array([[j for j in range(n) if j != i] for i in range(n)], dtype=int).reshape(n, n - 1)
+        self._mass, self._ground_z_m = mass_kg, ground_z_m
+        self._fixed = dict(drone=np.arange(n), segment=np.arange(n), mass_kg=mass_kg, residual_n=np.zeros((n, 3)),
+                           vbat_v=np.full(n, np.nan), dt_s=np.full(n, 0.01), test=np.zeros(n, dtype=bool),
+                           sources=("sim",) * n, vehicle_types=tuple(vehicle_types), neighbour_drone=self._others)
+
+    def __call__(self, state, thrust_n: np.ndarray) -> GapData:
+        pos = np.asarray(state.position_m, dtype=float)
+        rot = quaternion_to_matrix(np.asarray(state.quaternion_xyzw, dtype=float))
+        return GapData(names=tuple(state.names), t_s=np.full(pos.shape[0], state.t_s), position_m=pos,
+                       velocity_mps=np.asarray(state.velocity_mps, dtype=float), rotation=rot, thrust_n=thrust_n,
+                       specific_accel_mps2=rot[:, :, 2] * (thrust_n / self._mass)[:, None],
+                       neighbour_d_m=pos[self._others] - pos[:, None, :], height_m=pos[:, 2] - self._ground_z_m,
+                       **self._fixed)
 
 
 def effect_hook(fitted: FittedEffect, thrust_of: Callable[[], np.ndarray], mass_kg: np.ndarray,
@@ -86,9 +90,10 @@ def effects_hook(fitted: Sequence[FittedEffect], thrust_of: Callable[[], np.ndar
     mass = np.asarray(mass_kg, dtype=float)
     types = tuple(vehicle_types) if vehicle_types is not None else ("unknown",) * mass.size
     forces = [_lag_force(f, physics_dt_s) if f.name == "motor_lag" else f.predict for f in fitted]
+    rows = _SwarmRows(mass, ground_z_m, types)
 
     def hook(t_s, swarm):
-        data = _instant_data(swarm, np.asarray(thrust_of(), dtype=float), mass, ground_z_m, types)
+        data = rows(swarm, np.asarray(thrust_of(), dtype=float))
         return sum(force(data) for force in forces)
 
     return hook
