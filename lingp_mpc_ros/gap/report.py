@@ -87,6 +87,8 @@ def why_ranked(r, horizon: str, tracking_before_cm: Optional[float]) -> str:
             f"({abs(cut):.2f} cm)")
     if tracking_before_cm is not None and np.isfinite(r.tracking_alone_cm):
         line += f"; the sim-vs-real tracking difference goes from {tracking_before_cm:.2f} to {r.tracking_alone_cm:.2f} cm"
+    elif tracking_before_cm is not None:
+        line += "; not re-run alone (the open-loop error ranks; only the first-ranked effect is flown alone)"
     return line + f"; it carries {r.explained_fraction:.0%} of the systematic force variance."
 
 
