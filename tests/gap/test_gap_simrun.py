@@ -88,10 +88,26 @@ def test_motor_lag_hook_is_the_exact_step_response():
     thrust = {"now": np.array([0.3])}
     hook = effect_hook(FittedEffect(MotorLag(), (tau,), np.array([gain]), np.zeros(2), {}), lambda: thrust["now"],
                        np.array([0.03]), dt)
-    tilted = SimpleNamespace(quaternion_xyzw=np.array([[math.sin(0.1), 0.0, 0.0, math.cos(0.1)]]))  # roll 0.2 rad
+    tilted = SimpleNamespace(names=("cf1",), t_s=0.0, position_m=np.array([[0.0, 0.0, 0.5]]), velocity_mps=np.zeros((1, 3)),
+                             quaternion_xyzw=np.array([[math.sin(0.1), 0.0, 0.0, math.cos(0.1)]]))  # roll 0.2 rad
     body_z = np.array([0.0, -math.sin(0.2), math.cos(0.2)])
     np.testing.assert_allclose(hook(0.0, tilted), 0.0, atol=1e-15)  # at rest before the step
     thrust["now"] = np.array([0.4])
     for k in range(60):
         lagged = 0.4 - 0.1 * math.exp(-k * dt / tau)
         np.testing.assert_allclose(hook(dt * (k + 1), tilted)[0], gain * (lagged - 0.4) * body_z, rtol=1e-12)
+
+
+def test_coarse_physics_rerun_keeps_the_figures(flights):
+    """The diagnosis re-runs at 100 Hz physics (params/gap.yaml), the log here was flown at 500 Hz: the
+    re-run with the hidden force stays within 1 mm of the log (measured 0.65 mm, the coarser integration's
+    own error, against the 18.8 mm the force makes) and without it within 2 % of the 500 Hz figure
+    (measured 0.4 %)."""
+    config, ref, logged, _ = flights
+    coarse = load_sim_config(overrides=all_effects_off({
+        "physics_rate_hz": 100.0, "control_rate_hz": 100.0, "mocap": {"rate_hz": 100.0},
+        "drones": {"cf1": {"model": "cf2x", "start_position_m": [0.0, 0.0, 0.5]}}}))
+    tracks, refs, span = {"cf1": logged}, {"cf1": ref}, (T0_S, T0_S + 2.5)
+    assert sim_tracking_rms(coarse, tracks, refs, [_bias(BIAS_N)], span) < 1e-3
+    fine = sim_tracking_rms(config, tracks, refs, [], span)
+    assert sim_tracking_rms(coarse, tracks, refs, [], span) == pytest.approx(fine, rel=0.02)
