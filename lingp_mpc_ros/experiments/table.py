@@ -179,22 +179,23 @@ def run_table(params: TableParams, preset: Optional[str] = None, out_dir: Path =
               options: SweepOptions = SweepOptions()) -> TableResult:
     """Measure Table I (see the module docstring) as a sweep (:mod:`.table_cells`): the cells'
     artefacts and cached results go to ``out_dir/cells/``; ``preset`` overrides ``params.preset``."""
-    from lingp_mpc_ros.experiments.table_cells import table_stages
+    from lingp_mpc_ros.experiments.table_cells import table_cells
 
     preset = preset or params.preset
     t_start = time.perf_counter()
-    first, second = table_stages(params, preset)
-    results = run_sweep([first, second], out_dir, options, label="lingp table", describe=_describe)
+    sweep = table_cells(params, preset)
+    results = run_sweep(sweep, out_dir, options, label="lingp table", describe=_describe)
     bo_runs: dict = {"ucb": [], "random": []}
     nominal_eval = []
-    for cell in first:
-        bo_runs[cell.config["strategy"]].append(BoSummary.from_cell(results[cell.key]))
     values = {spec.key: {dz: [] for dz in params.dz_m} for spec in ROWS}
     steps = {spec.key: {dz: [] for dz in params.dz_m} for spec in ROWS}
     failures = {spec.key: {dz: 0 for dz in params.dz_m} for spec in ROWS}
     traces: dict = {dz: {} for dz in params.dz_m}
-    for cell in second:
+    for cell in sweep:  # seed by seed: the lists over seeds are in seed order
         res = results[cell.key]
+        if "strategy" in res:
+            bo_runs[res["strategy"]].append(BoSummary.from_cell(res))
+            continue
         if "row" not in res:
             nominal_eval.append(res["eval_rms_z_error_m"])
             continue

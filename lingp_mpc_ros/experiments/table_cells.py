@@ -1,10 +1,10 @@
 """Table I as sweep cells (:mod:`lingp_mpc_ros.sweep`): what one seed's runs and flights are.
 
-Stage 1, per seed: the two supervisor runs (``ucb``, ``random``), each writing its final GP as
-``model.npz``. Stage 2, per seed: the nominal evaluation (the swap at ``eval_dz_m``, no model;
-here rather than in stage 1 so that stage 1 is only the two long runs), then per (dz, row) the
-swap flown by the row's controller for the lower drone, reading the GP of the stage-1 run it
-names. Every cell is seeded by its config's seed only.
+Per seed: the two supervisor runs (``ucb``, ``random``), each writing its final GP as
+``model.npz``; the nominal evaluation (the swap at ``eval_dz_m``, no model); per (dz, row) the
+swap flown by the row's controller for the lower drone. A GP row's flight needs the run whose
+GP it reads; every other cell needs nothing, so on two workers it runs alongside the
+supervisor runs. Every cell is seeded by its config's seed only.
 """
 
 from __future__ import annotations
@@ -20,31 +20,40 @@ from lingp_mpc_ros.sweep.cell import cell_folder, params_fingerprint
 
 MODEL_FILE = "model.npz"
 
+#: The parameter files a flight or nominal evaluation cell reads (the rest of its settings are in
+#: its config); its key fingerprints these only. tests/sweep checks them against what it opens.
+FLIGHT_READS = ("fly.yaml", "mpc.yaml", "nmpc.yaml", "planner.yaml", "sim.yaml", "timing.yaml", "vehicles.yaml")
+#: The parameter files a supervisor run reads: a flight's and the BO's and GP fit's own.
+BO_READS = FLIGHT_READS + ("bo.yaml", "gp.yaml")
+
 
 def _bo_config(params, preset: str, seed: int, digest: str) -> dict:
     return {"preset": preset, "seed": int(seed), "n_episodes": int(params.n_episodes),
             "eval_dz_m": float(params.eval_dz_m), "episode": dataclasses.asdict(params.episode), "params": digest}
 
 
-def table_stages(params, preset: str) -> tuple[list[Cell], list[Cell]]:
-    """The cells of Table I: (stage 1: supervisor runs, stage 2: nominal evaluations and flights)."""
+def table_cells(params, preset: str) -> list[Cell]:
+    """The cells of Table I in dependency order: per seed the supervisor runs, the nominal
+    evaluation, the flights (a GP row's flight needs the run it reads)."""
     from lingp_mpc_ros.experiments.table import ROWS
 
-    digest = params_fingerprint()
-    first, second = [], []
+    flight_files, bo_files = params_fingerprint(FLIGHT_READS), params_fingerprint(BO_READS)
+    cells = []
     for seed in range(params.n_seeds):
-        base = _bo_config(params, preset, seed, digest)
-        second.append(Cell(f"{__name__}:nominal_eval_cell", base, f"seed{seed}_nominal_eval"))
+        base = _bo_config(params, preset, seed, bo_files)
         bo = {s: Cell(f"{__name__}:bo_cell", {**base, "strategy": s}, f"seed{seed}_{s}") for s in ("ucb", "random")}
-        first += list(bo.values())
+        cells += list(bo.values())
+        nominal = {"preset": preset, "seed": int(seed), "eval_dz_m": float(params.eval_dz_m), "params": flight_files}
+        cells.append(Cell(f"{__name__}:nominal_eval_cell", nominal, f"seed{seed}_nominal_eval"))
         for dz in params.dz_m:
             for spec in ROWS:
+                model = bo[spec.model_from].key if spec.model_from else None
                 config = {"preset": preset, "seed": int(seed), "dz_m": float(dz), "row": spec.key,
                           "controller": spec.controller, "upper_controller": params.upper_controller,
-                          "model_cell": bo[spec.model_from].key if spec.model_from else None,
-                          "trace": seed == 0, "params": digest}
-                second.append(Cell(f"{__name__}:flight_cell", config, f"seed{seed}_dz{dz:g}_{spec.key}"))
-    return first, second
+                          "model_cell": model, "trace": seed == 0, "params": flight_files}
+                cells.append(Cell(f"{__name__}:flight_cell", config, f"seed{seed}_dz{dz:g}_{spec.key}",
+                                  needs=(model,) if model else ()))
+    return cells
 
 
 def nominal_eval_cell(config: dict, folder: Path, out_dir: Path) -> dict:

@@ -3,8 +3,9 @@
 A cell names its function as ``"package.module:function"`` (importable in any worker process)
 with the signature ``fn(config: dict, folder: Path, out_dir: Path) -> dict``: a pure function
 of ``config`` (which carries the seed) that writes its artefacts into ``folder``
-(``<out_dir>/cells/<key>/``) and returns a JSON-able result. The key hashes the function name
-and the config, so a changed config is a new cell and an unchanged one is found again.
+(``<out_dir>/cells/<key>/``) and returns a JSON-able result. The key hashes the function name,
+the config and the keys of the cells it reads (``needs``), so a changed config (its own or an
+upstream cell's) is a new cell and an unchanged one is found again.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import importlib
 import json
 import os
 from pathlib import Path
-from typing import Optional
+from typing import Optional, Sequence
 
 from lingp_mpc_ros.errors import ParameterError
 
@@ -38,11 +39,14 @@ class Cell:
         JSON-able parameters of the cell, seed included.
     name
         Readable prefix of the key (progress lines, folder names).
+    needs
+        Keys of the cells whose artefacts this one reads: it starts once they have finished.
     """
 
     fn: str
     config: dict
     name: str = "cell"
+    needs: tuple = ()
 
     def __post_init__(self) -> None:
         if ":" not in self.fn:
@@ -52,11 +56,16 @@ class Cell:
         except (TypeError, ValueError) as exc:
             raise ParameterError(f"cell {self.name!r} config: not JSON-able ({exc}); expected plain "
                                  "dicts, lists, strings, finite numbers") from exc
+        needs = self.needs
+        if isinstance(needs, str) or not isinstance(needs, (tuple, list)) or not all(isinstance(k, str) for k in needs):
+            raise ParameterError(f"cell {self.name!r} needs = {self.needs!r}: expected a tuple of cell keys (strings)")
+        object.__setattr__(self, "needs", tuple(needs))
 
     @property
     def key(self) -> str:
-        """``<name>-<first 12 hex digits of sha256(fn, config)>``: stable across processes and runs."""
-        digest = hashlib.sha256(_canonical({"fn": self.fn, "config": self.config}).encode()).hexdigest()
+        """``<name>-<first 12 hex digits of sha256(fn, config[, needs])>``: stable across processes and runs."""
+        ident = {"fn": self.fn, "config": self.config, **({"needs": list(self.needs)} if self.needs else {})}
+        digest = hashlib.sha256(_canonical(ident).encode()).hexdigest()
         return f"{self.name}-{digest[:12]}"
 
 
@@ -98,15 +107,20 @@ def execute_cell(fn: str, config: dict, key: str, out_dir: str) -> dict:
     return result
 
 
-def params_fingerprint() -> str:
-    """sha256 (16 hex digits) of every ``params/*.yaml`` (:func:`~lingp_mpc_ros.params.params_dir`).
+def params_fingerprint(files: Sequence[str]) -> dict[str, str]:
+    """sha256 (16 hex digits) of each named parameter file in :func:`~lingp_mpc_ros.params.params_dir`.
 
-    Cells that load their parameter files themselves carry it in their config, so an edited
-    parameter file makes new cells instead of reusing stale results.
+    A cell whose function loads parameter files itself carries this in its config (naming the
+    files its kind reads), so editing one of them makes new cells instead of reusing stale
+    results, and editing any other file keeps them.
     """
     from lingp_mpc_ros.params import params_dir
 
-    digest = hashlib.sha256()
-    for path in sorted(params_dir().glob("*.yaml")):
-        digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
-    return digest.hexdigest()[:16]
+    out = {}
+    for name in sorted(set(files)):
+        path = params_dir() / name
+        if not path.is_file():
+            raise ParameterError(f"params_fingerprint: parameter file {path} does not exist; expected a file "
+                                 "of params/ (a cell kind's declared reads)")
+        out[name] = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+    return out

@@ -53,3 +53,18 @@ def test_a_bad_worker_count_is_named(capsys):
     with pytest.raises(SystemExit):
         main(["table", "--quick", "--workers", "two"])
     assert "--workers 'two': expected an integer >= 1" in capsys.readouterr().err
+
+
+def test_needed_cells_are_part_of_the_key_and_come_first(tmp_path):
+    from lingp_mpc_ros.sweep import run_sweep
+
+    a = Cell(FN, {"i": 1}, "sq")
+    b = Cell(FN, {"i": 2, "read": a.key}, "sq", needs=(a.key,))
+    assert b.key != Cell(FN, {"i": 2, "read": a.key}, "sq").key  # another upstream cell is another cell
+    with pytest.raises(ParameterError, match=rf"cell {b.key} needs \['{a.key}'\], later in the sweep"):
+        run_sweep([b, a], tmp_path)
+    with pytest.raises(ParameterError, match=rf"needs \['{a.key}'\], not in the sweep"):
+        run_sweep([b], tmp_path)
+    assert run_sweep([a, b], tmp_path)[b.key]["read_i"] == 1
+    with pytest.raises(ParameterError, match="needs = 3: expected a tuple of cell keys"):
+        Cell(FN, {}, "sq", needs=3)
