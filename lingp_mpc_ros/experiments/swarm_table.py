@@ -2,7 +2,8 @@
 MPC-FullGP on a swarm scenario, per drone and for the worst drone, over seeds.
 
 The table is a grid of cells. A cell (:class:`SwarmCell`) is (scenario, row, seed, preset, dz)
-plus the planner parameters; :func:`run_swarm_cell` is a pure function of it that writes its
+plus the planner parameters (carried in the cell's config, so a cell flies the planner it is
+given and a changed planner is a new cell); :func:`run_swarm_cell` is a pure function of it that writes its
 artefacts into ``<out>/cells/<cell.key>/`` and returns a JSON-able dict. Two kinds of row:
 
 - ``collect``: the collection flights of ``lingp collect --scenario`` (nominal LinMPC; pair
@@ -14,8 +15,8 @@ artefacts into ``<out>/cells/<cell.key>/`` and returns a JSON-able dict. Two kin
 
 :func:`swarm_cells` lists the grid with every collect cell before the cells that read its
 model; :func:`merge_swarm_cells` turns the cells' dicts into the table. :func:`run_swarm_table`
-runs the grid through :mod:`lingp_mpc_ros.sweep` (the collect cells, then the rest; in this
-process or on Dask workers; finished cells are reused).
+runs the grid through :mod:`lingp_mpc_ros.sweep` (a GP row starts once its collect cell has
+finished, nominal rows at once; in this process or on Dask workers; finished cells are reused).
 
 Tracking metric: per drone, the RMS of z - z_ref over the scenario's metric window (start of
 the exchange to the end of the final hold; true positions at the control rate), m; the worst
@@ -35,11 +36,16 @@ import numpy as np
 
 from lingp_mpc_ros.errors import DataError, ParameterError
 from lingp_mpc_ros.experiments.table import seed_stats
+from lingp_mpc_ros.params import build_nested_dataclass
 from lingp_mpc_ros.planning import PlannerParams
 from lingp_mpc_ros.sweep import Cell, SweepOptions, run_sweep
 from lingp_mpc_ros.sweep.cell import execute_cell, params_fingerprint
 
 COLLECT = "collect"
+
+#: The parameter files a swarm cell reads (the planner is in its config instead).
+SWARM_READS = ("fly.yaml", "gp.yaml", "mpc.yaml", "nmpc.yaml", "sim.yaml", "timing.yaml",
+               "vehicles.yaml")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -77,11 +83,15 @@ class SwarmCell:
             raise ParameterError(f"swarm cell row = {self.row!r}: expected {COLLECT!r} or one of {tuple(_ROW)}")
 
     def sweep_cell(self) -> Cell:
-        """This cell in the sweep layer: its identity plus the parameter files' fingerprint (the
-        planner is the parameter files' one wherever the cell runs)."""
-        config = {**_identity(self), "params": params_fingerprint()}
+        """This cell in the sweep layer: its identity, its planner and the fingerprint of the
+        parameter files it reads (:data:`SWARM_READS`); a GP row needs its collect cell."""
+        planner = json.loads(json.dumps(dataclasses.asdict(self.planner)))
+        model = self.model_cell
+        config = {**_identity(self), "planner": planner, "params": params_fingerprint(SWARM_READS),
+                  "model_cell": model.key if model is not None else None}
         return Cell(f"{__name__}:swarm_sweep_cell", config,
-                    f"{self.scenario}_dz{self.dz_m:g}_{self.preset}_seed{self.seed}_{self.row}")
+                    f"{self.scenario}_dz{self.dz_m:g}_{self.preset}_seed{self.seed}_{self.row}",
+                    needs=(model.key,) if model is not None else ())
 
     @property
     def key(self) -> str:
@@ -109,10 +119,6 @@ def swarm_cells(scenario: str, n_seeds: int, dz_m, preset: str, planner: Planner
             for dz in dz_m for seed in range(n_seeds) for row in (COLLECT,) + tuple(_ROW)]
 
 
-def _cell_dir(cell: SwarmCell, out_dir: Path) -> Path:
-    return Path(out_dir) / "cells" / cell.key
-
-
 def _identity(cell: SwarmCell) -> dict:
     return {"scenario": cell.scenario, "row": cell.row, "seed": int(cell.seed), "preset": cell.preset,
             "dz_m": float(cell.dz_m)}
@@ -136,18 +142,17 @@ def _collect_cell(cell: SwarmCell, folder: Path) -> dict:
             "solver_failures": sum(r.metrics.solver_failures for r in flights.values()), "fit": fit.report()}
 
 
-def _flown_cell(cell: SwarmCell, folder: Path, out_dir: Path) -> dict:
+def _flown_cell(cell: SwarmCell, model_cell: Optional[str], folder: Path, out_dir: Path) -> dict:
     from lingp_mpc_ros.experiments.plans import scenario_plan
     from lingp_mpc_ros.experiments.runner import run_flight
     from lingp_mpc_ros.gp.swarm_model import SwarmForceModel
 
     row = _ROW[cell.row]
     model = None
-    if cell.model_cell is not None:
-        path = _cell_dir(cell.model_cell, out_dir) / "model.npz"
+    if model_cell is not None:
+        path = Path(out_dir) / "cells" / model_cell / "model.npz"
         if not path.is_file():
-            raise DataError(f"swarm cell {cell.key}: no GP at {path}; run its collect cell "
-                            f"{cell.model_cell.key} first")
+            raise DataError(f"swarm cell {folder.name}: no GP at {path}; run its collect cell {model_cell} first")
         model = SwarmForceModel.load(path)
     plan = scenario_plan(cell.scenario, cell.scenario_planner())
     res = run_flight(plan, row.controller, cell.preset, cell.seed, gp_model=model)
@@ -161,13 +166,12 @@ def _flown_cell(cell: SwarmCell, folder: Path, out_dir: Path) -> dict:
 
 def swarm_sweep_cell(config: dict, folder: Path, out_dir: Path) -> dict:
     """The sweep layer's cell function: one cell's artefacts into ``folder``, its result (JSON-able)."""
-    from lingp_mpc_ros.planning import load_planner_params
-
-    cell = SwarmCell(config["scenario"], config["row"], config["seed"], config["preset"], config["dz_m"],
-                     load_planner_params())
+    planner = build_nested_dataclass(PlannerParams, config["planner"], "swarm cell config planner")
+    cell = SwarmCell(config["scenario"], config["row"], config["seed"], config["preset"], config["dz_m"], planner)
     t0 = time.perf_counter()
-    body = _collect_cell(cell, folder) if cell.row == COLLECT else _flown_cell(cell, folder, Path(out_dir))
-    return {**_identity(cell), "key": cell.key, **body, "cell_wall_time_s": time.perf_counter() - t0}
+    body = (_collect_cell(cell, folder) if cell.row == COLLECT else
+            _flown_cell(cell, config["model_cell"], folder, Path(out_dir)))
+    return {**_identity(cell), "key": folder.name, **body, "cell_wall_time_s": time.perf_counter() - t0}
 
 
 def run_swarm_cell(cell: SwarmCell, out_dir: Path) -> dict:
@@ -235,14 +239,13 @@ def _describe(cell: Cell, res: dict) -> str:
 
 def run_swarm_table(scenario: str, n_seeds: int, dz_m, preset: str, out_dir: Path,
                     options: SweepOptions = SweepOptions()) -> dict:
-    """Run the grid as a sweep (collect cells, then the flown rows; finished cells are reused) and
+    """Run the grid as a sweep (a GP row after its collect cell; finished cells are reused) and
     merge it (see the module docstring)."""
     from lingp_mpc_ros.control import load_mpc_params
     from lingp_mpc_ros.planning import load_planner_params
 
     grid = swarm_cells(scenario, n_seeds, dz_m, preset, load_planner_params())
-    stages = [[c.sweep_cell() for c in grid if c.row == COLLECT], [c.sweep_cell() for c in grid if c.row != COLLECT]]
-    results = run_sweep(stages, out_dir, options, label="lingp table", describe=_describe)
+    results = run_sweep([c.sweep_cell() for c in grid], out_dir, options, label="lingp table", describe=_describe)
     return merge_swarm_cells([results[c.key] for c in grid], load_mpc_params().constraints.min_separation_m)
 
 
