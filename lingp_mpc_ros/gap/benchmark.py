@@ -382,16 +382,30 @@ def run_benchmark(n_cases: int = 40, seed: int = 0, duration_s: float = 40.0,
     One sweep cell per case (:mod:`lingp_mpc_ros.sweep`): results are cached under
     ``out_dir/cells/`` (a temporary folder when None) and run on ``options``' workers.
     """
-    params = params or GapParams()
-    gap = json.loads(json.dumps(dataclasses.asdict(params)))
-    cells = [Cell(f"{__name__}:case_cell", {"case": _case_config(case), "duration_s": float(duration_s), "gap": gap},
-                  f"case{case.index}_{case.kind}") for case in draw_cases(n_cases, seed, n_swap, n_hover)]
+    cells = benchmark_cells(n_cases, seed, duration_s, params or GapParams(), n_swap, n_hover)
     with contextlib.ExitStack() as stack:
         folder = Path(out_dir) if out_dir is not None else Path(stack.enter_context(tempfile.TemporaryDirectory()))
-        done = run_sweep([cells], folder, options or SweepOptions(), label="lingp gap benchmark",
+        done = run_sweep(cells, folder, options or SweepOptions(), label="lingp gap benchmark",
                          describe=lambda c, r: f"{c.name}: {r['verdict']}, top {r['top_effect']}, "
                                                f"{'correct' if r['correct'] else 'WRONG'}")
     return summarize([_case_result(done[c.key]) for c in cells])
+
+
+#: The parameter files a case cell reads (its GapParams are in its config instead).
+CASE_READS = ("sim.yaml", "timing.yaml", "vehicles.yaml")
+
+
+def benchmark_cells(n_cases: int, seed: int, duration_s: float, params: GapParams, n_swap: int = 0,
+                    n_hover: int = 0) -> list[Cell]:
+    """The sweep cells of :func:`run_benchmark`: the case, the flight length (s), ``params`` and
+    the fingerprint of :data:`CASE_READS` in each config, so a change of any makes new cells."""
+    from lingp_mpc_ros.sweep.cell import params_fingerprint
+
+    gap = json.loads(json.dumps(dataclasses.asdict(params)))
+    files = params_fingerprint(CASE_READS)
+    return [Cell(f"{__name__}:case_cell", {"case": _case_config(case), "duration_s": float(duration_s), "gap": gap,
+                                           "params": files}, f"case{case.index}_{case.kind}")
+            for case in draw_cases(n_cases, seed, n_swap, n_hover)]
 
 
 def _case_config(case: BenchmarkCase) -> dict:
