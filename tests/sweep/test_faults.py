@@ -3,6 +3,11 @@
 from __future__ import annotations
 
 import json
+import os
+import signal
+import subprocess
+import sys
+import time
 
 import pytest
 
@@ -63,13 +68,18 @@ run_sweep(cells, sys.argv[1], SweepOptions(workers=2))
 """
 
 
-def test_a_ctrl_c_on_a_two_worker_sweep_keeps_its_finished_cells_and_resumes(tmp_path):
-    import os
-    import signal
-    import subprocess
-    import sys
-    import time
+def _group_exits(pgid: int, wait_s: float = 120.0) -> bool:
+    end = time.monotonic() + wait_s  # a hang guard, not a speed limit: generous for a loaded machine
+    while time.monotonic() < end:
+        try:
+            os.killpg(pgid, 0)
+        except ProcessLookupError:
+            return True
+        time.sleep(0.1)
+    return False
 
+
+def test_a_ctrl_c_on_a_two_worker_sweep_keeps_its_finished_cells_and_resumes(tmp_path):
     # A terminal's Ctrl-C: SIGINT to the whole process group (the sweep and its Dask workers).
     proc = subprocess.Popen([sys.executable, "-c", _SWEEP_SCRIPT, str(tmp_path)], start_new_session=True,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
@@ -82,6 +92,9 @@ def test_a_ctrl_c_on_a_two_worker_sweep_keeps_its_finished_cells_and_resumes(tmp
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
     assert proc.returncode != 0 and b"KeyboardInterrupt" in err, err.decode()[-2000:]
+    if not _group_exits(proc.pid):
+        os.killpg(proc.pid, signal.SIGKILL)
+        raise AssertionError("Dask worker processes outlived the interrupted sweep")
     kept = _on_disk(tmp_path)
     assert 2 <= len(kept) < 8  # interrupted mid-sweep, its finished cells on disk
     called_before = calls(tmp_path)
