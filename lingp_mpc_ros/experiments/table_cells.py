@@ -27,9 +27,9 @@ FLIGHT_READS = ("fly.yaml", "mpc.yaml", "nmpc.yaml", "planner.yaml", "sim.yaml",
 BO_READS = FLIGHT_READS + ("bo.yaml", "gp.yaml")
 
 
-def _bo_config(params, preset: str, seed: int, digest: str) -> dict:
+def _bo_config(params, preset: str, seed: int, files: dict) -> dict:
     return {"preset": preset, "seed": int(seed), "n_episodes": int(params.n_episodes),
-            "eval_dz_m": float(params.eval_dz_m), "episode": dataclasses.asdict(params.episode), "params": digest}
+            "eval_dz_m": float(params.eval_dz_m), "episode": dataclasses.asdict(params.episode), "params": files}
 
 
 def table_cells(params, preset: str) -> list[Cell]:

@@ -12,6 +12,22 @@ from lingp_mpc_ros.errors import ParameterError
 #: thread only competes with the other workers for the cores).
 WORKER_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
+#: Dask settings of the local cluster. Its background work costs CPU the cells need on a small
+#: machine (measured with six flight cells on two workers: 29.5 s of CPU with Dask's defaults,
+#: 24.0 s with these, the cells ~12 s in one process): no statistical profiler sampling every
+#: running cell's stack at 100 Hz, no work stealing (one thread per worker, one cell at a time),
+#: slower health and memory checks; and one cell per worker at a time (Dask's default sends a
+#: second one ahead), so a queued cell waits at the scheduler, where a higher-priority cell that
+#: becomes ready can still go first.
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.scheduler.work-stealing": False,
+    "distributed.scheduler.worker-saturation": 1.0,
+    "distributed.admin.tick.interval": "500ms",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+}
+
 
 @dataclasses.dataclass(frozen=True)
 class SweepOptions:

@@ -3,8 +3,10 @@
 A sweep is a list of :class:`~lingp_mpc_ros.sweep.cell.Cell` in dependency order: a cell that
 reads another's artefacts (a flight that flies a fitted GP) names it in ``needs`` and comes
 after it. On Dask a cell is submitted as soon as the cells it needs have finished, so cells
-that need nothing run alongside the long ones others wait for (no barrier between stages);
-cells many others wait for go first. Every cell is seeded by its own config, never by the
+that need nothing run alongside the long ones others wait for (no barrier between stages).
+Order among the cells ready to run: first those many others wait for, then those that waited
+for others (they could not start earlier), last the ones that need nothing (they fill the
+gaps, and being the short flights they end the sweep evenly on every worker). Every cell is seeded by its own config, never by the
 worker, so the results do not depend on the worker count or the order. Finished cells are
 found on disk and not run again (resume after Ctrl-C or a crash). A worker process that dies
 takes its running cell with it; Dask runs that cell again on another worker, and since a
@@ -19,7 +21,7 @@ from typing import Callable, Optional, Sequence
 
 from lingp_mpc_ros.errors import ParameterError
 from lingp_mpc_ros.sweep.cell import Cell, cached_result, execute_cell
-from lingp_mpc_ros.sweep.options import WORKER_ENV, SweepOptions
+from lingp_mpc_ros.sweep.options import LOCAL_CLUSTER_CONFIG, WORKER_ENV, SweepOptions
 from lingp_mpc_ros.sweep.progress import Progress
 
 Describe = Callable[[Cell, dict], str]
@@ -31,14 +33,16 @@ def _describe_default(cell: Cell, _result: dict) -> str:
 
 @contextlib.contextmanager
 def _dask_client(options: SweepOptions):
+    import dask
     from dask.distributed import Client, LocalCluster
 
     if options.scheduler:
         with Client(options.scheduler) as client:
             yield client
         return
-    with LocalCluster(n_workers=int(options.workers), threads_per_worker=1, processes=True,
-                      dashboard_address=None, env=dict(WORKER_ENV)) as cluster, Client(cluster) as client:
+    with dask.config.set(LOCAL_CLUSTER_CONFIG), \
+            LocalCluster(n_workers=int(options.workers), threads_per_worker=1, processes=True,
+                         dashboard_address=None, env=dict(WORKER_ENV)) as cluster, Client(cluster) as client:
         yield client
 
 
@@ -57,14 +61,15 @@ def _check_order(cells: Sequence[Cell], label: str) -> None:
         seen.add(cell.key)
 
 
-def _waiting_counts(cells: Sequence[Cell]) -> dict[str, int]:
-    """Per cell, how many cells wait for it (directly or through others): its Dask priority."""
+def _priorities(cells: Sequence[Cell]) -> dict[str, int]:
+    """Per cell its Dask priority (higher first): twice the number of cells waiting for it
+    (directly or through others), plus one if it needed others (see the module docstring)."""
     below: dict[str, set[str]] = {c.key: set() for c in cells}
     for cell in reversed(cells):  # dependency order: a cell's dependents are complete when it is reached
         for need in cell.needs:
             if need in below:  # a finished cell is not in the list
                 below[need] |= {cell.key} | below[cell.key]
-    return {k: len(v) for k, v in below.items()}
+    return {c.key: 2 * len(below[c.key]) + int(bool(c.needs)) for c in cells}
 
 
 def run_sweep(cells: Sequence[Cell], out_dir: Path, options: SweepOptions = SweepOptions(),
@@ -114,7 +119,7 @@ def _run_on_dask(todo: list[Cell], out: str, options: SweepOptions, results: dic
     """Submit each cell once the cells it needs are in ``results``; fill ``results`` as they finish."""
     from dask.distributed import as_completed
 
-    priority = _waiting_counts(todo)
+    priority = _priorities(todo)
     blocked = {c.key: {k for k in c.needs if k not in results} for c in todo}
     dependents: dict[str, list[Cell]] = {}
     for cell in todo:
