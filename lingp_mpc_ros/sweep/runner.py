@@ -40,9 +40,11 @@ def _dask_client(options: SweepOptions):
         with Client(options.scheduler) as client:
             yield client
         return
+    # dashboard_address ":0": the scheduler's HTTP server on a free port (with None it still takes
+    # 8787 and warns when another sweep holds it, which pytest makes an error).
     with dask.config.set(LOCAL_CLUSTER_CONFIG), \
             LocalCluster(n_workers=int(options.workers), threads_per_worker=1, processes=True,
-                         dashboard_address=None, env=dict(WORKER_ENV)) as cluster, Client(cluster) as client:
+                         dashboard_address=":0", env=dict(WORKER_ENV)) as cluster, Client(cluster) as client:
         yield client
 
 
