@@ -197,6 +197,10 @@ def pin_process(*nodes: Node) -> None:
         os.sched_setaffinity(0, next(iter(wanted.values())))
 
 
+#: Wall time (s) a repeated signal gives the running callback before it is interrupted.
+STUCK_CALLBACK_GRACE_S = 2.0
+
+
 class StopOnSignals:
     """SIGINT and SIGTERM as a request to stop that the spin loop polls; a context manager.
 
@@ -207,36 +211,65 @@ class StopOnSignals:
     bridge, stopped mid-stream by the BO-graph test in CI). Either way the node exits with a
     traceback and code 1 instead of closing; a node flooded with messages did so on 13 of 40
     SIGINTs here. With these handlers the running callback finishes, the loop ends and every
-    ``close()`` runs. A second signal raises ``KeyboardInterrupt`` inside :meth:`interruptible`
-    (the spin: a callback that does not return) and is only noted outside it, so that the
-    drain and every ``close()`` (the recorder's bag summary) complete. Use with
-    ``rclpy.init(..., signal_handler_options=SignalHandlerOptions.NO)``, around the whole run.
+    ``close()`` runs.
+
+    A repeated signal (a Ctrl-C in the terminal of ``ros2 launch``, which then sends its own
+    SIGINT) is only noted as well: a ``KeyboardInterrupt`` raised at once lands wherever the
+    main thread is, often in rclpy's Python called from the EventsExecutor's C++, which cannot
+    pass it on and aborts the process (exit -6, ``terminate called after throwing an instance
+    of 'pybind11::error_already_set'``: the linearizer and a controller, on 2 of 7 processes
+    of a graph stopped with two SIGINTs 20 ms apart). Only when the spin is still inside
+    :meth:`interruptible` ``STUCK_CALLBACK_GRACE_S`` after a repeated signal (a callback that
+    does not return) is ``KeyboardInterrupt`` raised there. The drain and every ``close()``
+    (the recorder's bag summary) are never interrupted. Use with ``rclpy.init(...,
+    signal_handler_options=SignalHandlerOptions.NO)``, around the whole run.
+
+    ``then_ignore``: a process that exits after the block ignores the signals from then on
+    instead of restoring the previous handlers. Python's teardown resets a Python handler
+    to the default action, so launch's SIGINT arriving while DDS shuts down (a second one
+    after the terminal's) killed the sim_bridge by the signal (exit -2, no traceback).
     """
 
     SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
-    def __init__(self) -> None:
+    def __init__(self, then_ignore: bool = False) -> None:
         self.received: list[int] = []
         self._previous: dict[int, object] = {}
+        self._then_ignore = then_ignore
         self._interruptible = False
+        self._interrupt = False
+        self._watchdog: Optional[threading.Timer] = None
 
     def __call__(self) -> bool:
         """Whether a stop was requested."""
         return bool(self.received)
 
     def _on_signal(self, signum: int, _frame) -> None:
-        if self.received and self._interruptible:
+        if self._interrupt and self._interruptible:
+            self._interrupt = False
             raise KeyboardInterrupt
         self.received.append(signum)
+        if len(self.received) > 1 and self._interruptible and self._watchdog is None:
+            self._watchdog = threading.Timer(STUCK_CALLBACK_GRACE_S, self._interrupt_stuck_spin)
+            self._watchdog.daemon = True
+            self._watchdog.start()
+
+    def _interrupt_stuck_spin(self) -> None:
+        if self._interruptible:
+            self._interrupt = True
+            # A real signal (not _thread.interrupt_main) also wakes a main thread blocked in a system call.
+            signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
 
     @contextlib.contextmanager
     def interruptible(self) -> Iterator[None]:
-        """Within: a repeated signal raises ``KeyboardInterrupt``."""
+        """Within: a callback still running ``STUCK_CALLBACK_GRACE_S`` after a repeated signal gets ``KeyboardInterrupt``."""
         self._interruptible = True
         try:
             yield
         finally:
             self._interruptible = False
+            if self._watchdog is not None:
+                self._watchdog.cancel()
 
     def __enter__(self) -> "StopOnSignals":
         for sig in self.SIGNALS:
@@ -245,7 +278,7 @@ class StopOnSignals:
 
     def __exit__(self, *_exc) -> None:
         for sig, handler in self._previous.items():
-            signal.signal(sig, handler)
+            signal.signal(sig, signal.SIG_IGN if self._then_ignore else handler)
 
 
 def make_executor(context: Optional[Context] = None) -> Executor:
@@ -344,8 +377,11 @@ class ServiceThread:
     """
 
     def __init__(self, owner: Node, suffix: str) -> None:
+        # Not renamed by the process's arguments: ros2 launch's Node(name=...) passes a global
+        # `-r __node:=<name>`, which would give this node its owner's name (two nodes of one name:
+        # "Publisher already registered for node name"). The namespace is the owner's, remaps included.
         self.node = rclpy.create_node(f"{owner.get_name()}_{suffix}", namespace=owner.get_namespace(),
-                                      context=owner.context)
+                                      context=owner.context, use_global_arguments=False)
         self._executor = make_executor(owner.context)
         self._executor.add_node(self.node)
         self._stop = threading.Event()
@@ -423,7 +459,9 @@ def run_nodes(make_nodes: Sequence[Callable[[], Node]], args: Sequence[str] | No
     None while it runs: the loop ends when it is set and returns it (130 when a signal came
     first). A node with ``background`` settings (:func:`background_settings`, alone in its
     process) is spun with them. Every node gets the ``cpus`` parameter (:func:`pin_process`).
-    Signals stop the spin between two callbacks (:class:`StopOnSignals`).
+    Signals stop the spin between two callbacks (:class:`StopOnSignals`); once the nodes are
+    closed the process ignores them (it exits next). The first node logs ``ready: spinning
+    <its nodes>`` when the spin starts.
 
     ``drain_on_stop_s`` > 0 (the recorder): after the signal the nodes first handle what has
     already been delivered to them (:func:`drain`), for up to that long, so a recorder that
@@ -438,7 +476,7 @@ def run_nodes(make_nodes: Sequence[Callable[[], Node]], args: Sequence[str] | No
         codes = [n.exit_code for n in nodes if getattr(n, "exit_code", None) is not None]
         return codes[0] if codes else None
 
-    with StopOnSignals() as stop:
+    with StopOnSignals(then_ignore=True) as stop:
         try:
             for make_node in make_nodes:
                 nodes.append(make_node())
@@ -449,6 +487,7 @@ def run_nodes(make_nodes: Sequence[Callable[[], Node]], args: Sequence[str] | No
             background = [n.background for n in nodes if getattr(n, "background", None) is not None]
             if background and len(nodes) > 1:
                 raise LingpError("a node with background settings (callback_batch_period_s, niceness) must run alone in its process")
+            nodes[0].get_logger().info(f"ready: spinning {', '.join(n.get_fully_qualified_name() for n in nodes)}")
             with stop.interruptible():
                 spin_until(executor, lambda: stop() or finished() is not None, *background)
             if drain_on_stop_s > 0.0:
