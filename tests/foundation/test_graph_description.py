@@ -1,6 +1,7 @@
-"""The swap experiment's graph is described once (lingp_mpc_ros.graph): the launch file, the demo
+"""The experiment's graph is described once (lingp_mpc_ros.graph): the launch file, the demo
 and the node tests start it. The launch file is read with stand-ins for ``launch`` and
-``launch_ros`` (not installable here) that record what it asks for."""
+``launch_ros`` (not installable here) that record what it asks for: for every scenario it must
+start the processes ``lingp demo`` starts, with the same arguments, and end with the mission."""
 
 from __future__ import annotations
 
@@ -12,26 +13,49 @@ import pytest
 
 from lingp_mpc_ros.errors import ParameterError
 from lingp_mpc_ros.graph import controller_role, process_args, swarm_graph
+from lingp_mpc_ros.launcher import ros_args
+from lingp_mpc_ros.nodes.recorder import DRAIN_ON_STOP_S
 from lingp_mpc_ros.params import params_dir
+from lingp_mpc_ros.planning.scenarios import SCENARIOS
 from tests.conftest import REPO_ROOT
 
 
 class Recorded:
-    """A stand-in for a launch action or substitution: keeps its arguments."""
+    """A stand-in for a launch action, event, handler or substitution: keeps its arguments."""
 
     def __init__(self, *args, **kwargs) -> None:
         self.args, self.kwargs = args, kwargs
 
 
+class Configuration(Recorded):
+    """``LaunchConfiguration(name)``: what launch substitutes, the argument's value (a string)."""
+
+    def resolve(self, launch_configurations: dict[str, str]) -> str:
+        return launch_configurations[self.args[0]]
+
+
+def stand_in(name: str) -> type:
+    return type(name, (Recorded,), {})
+
+
+SHARE = "/share/lingp_mpc_ros"
+
+
 def load_launch_description(monkeypatch):
+    # Jazzy's launch and launch_ros cannot be installed here (README "ros2 launch"); these
+    # stand-ins only record what the launch file asks for, so the test checks the file's own
+    # logic (which nodes, arguments, parameters, the shutdown rule), not launch's behaviour.
     stand_ins = {
-        "launch": {"LaunchDescription": Recorded},
-        "launch.actions": {"DeclareLaunchArgument": Recorded, "OpaqueFunction": Recorded},
-        "launch.substitutions": {"LaunchConfiguration": Recorded},
-        "launch_ros": {},
-        "launch_ros.actions": {"Node": Recorded},
-        "ament_index_python.packages": {"get_package_share_directory": lambda package: f"/share/{package}"},
+        "launch": ["LaunchDescription"],
+        "launch.actions": ["DeclareLaunchArgument", "OpaqueFunction", "EmitEvent", "RegisterEventHandler"],
+        "launch.event_handlers": ["OnProcessExit"],
+        "launch.events": ["Shutdown"],
+        "launch_ros": [],
+        "launch_ros.actions": ["Node"],
     }
+    stand_ins = {module: {name: stand_in(name) for name in names} for module, names in stand_ins.items()}
+    stand_ins["launch.substitutions"] = {"LaunchConfiguration": Configuration}
+    stand_ins["ament_index_python.packages"] = {"get_package_share_directory": lambda package: f"/share/{package}"}
     for name, attributes in stand_ins.items():
         module = types.ModuleType(name)
         module.__dict__.update(attributes)
@@ -42,26 +66,49 @@ def load_launch_description(monkeypatch):
     return module.generate_launch_description()
 
 
-@pytest.mark.parametrize("scenario", ["swap", "swap_sss"])
-def test_the_launch_file_starts_every_node_of_the_described_graph(monkeypatch, scenario):
-    description = load_launch_description(monkeypatch)
-    actions = description.args[0]
-    arguments = {a.args[0] for a in actions if "function" not in a.kwargs}
-    assert arguments == {"scenario", "preset", "seed", "dz", "bag"}
+def launched(monkeypatch, **arguments: str) -> tuple[dict[str, str], list]:
+    """The launch file's argument values (defaults, then ``arguments``) and the actions it then starts."""
+    actions = load_launch_description(monkeypatch).args[0]
+    declared = {a.args[0]: a.kwargs["default_value"] for a in actions if "function" not in a.kwargs}
+    assert set(arguments) <= set(declared), arguments
+    values = {**declared, **arguments}
     (opaque,) = [a for a in actions if "function" in a.kwargs]
-    context = types.SimpleNamespace(launch_configurations={"scenario": scenario, "dz": ""})
-    nodes = [a.kwargs for a in opaque.kwargs["function"](context)]
-    graph = swarm_graph("bag.mcap", scenario)
-    assert [(n["executable"], n["namespace"]) for n in nodes] == \
-        [(s.executable, s.namespace or None) for s in graph.values()]
-    for node, spec in zip(nodes, graph.values()):
-        *files, params = node["parameters"]
-        assert files == [f"/share/lingp_mpc_ros/params/{f}" for f in spec.param_files]
-        assert set(params) == set(spec.params)
-    # The launch arguments reach the nodes as substitutions.
-    bridge = nodes[list(graph).index("sim_bridge")]["parameters"][-1]
-    assert bridge["downwash_preset"].args == ("preset",) and bridge["seed"].args == ("seed",)
-    assert bridge["lockstep_drones"] == graph["sim_bridge"].params["lockstep_drones"]
+    return values, opaque.kwargs["function"](types.SimpleNamespace(launch_configurations=values))
+
+
+def as_process(node: Recorded, values: dict[str, str]) -> tuple[str, list[str]]:
+    """A launched node as (executable, ``--ros-args``), its substitutions resolved, in the form
+    :func:`~lingp_mpc_ros.graph.process_args` gives ``lingp demo``'s processes."""
+    *files, params = node.kwargs["parameters"]
+    params = {k: v.resolve(values) if isinstance(v, Configuration) else v for k, v in params.items()}
+    files = [params_dir() / f.removeprefix(f"{SHARE}/params/") for f in files]
+    return node.kwargs["executable"], ros_args(files, params, namespace=node.kwargs["namespace"] or "")
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS)
+def test_the_launch_file_starts_the_graph_lingp_demo_starts_and_ends_with_the_mission(monkeypatch, scenario):
+    values, actions = launched(monkeypatch, scenario=scenario, preset="paper", seed="3", dz="0.25")
+    nodes = [a for a in actions if "executable" in a.kwargs]
+    assert all(n.kwargs["package"] == "lingp_mpc_ros" and "name" not in n.kwargs for n in nodes)  # no __node remap
+    assert all(f.startswith(f"{SHARE}/params/") for n in nodes for f in n.kwargs["parameters"][:-1])
+    # lingp demo's graph (cmd_demo: swarm_graph(bag, scenario, preset, seed, dz) -> process_args),
+    # before params/layout.yaml groups the lockstep into one process.
+    demo = process_args(swarm_graph(values["bag"], scenario, "paper", 3, 0.25), params_dir())
+    assert [as_process(n, values) for n in nodes] == list(demo.values())
+    # The launch ends when the mission's process exits (lingp demo waits for the mission too).
+    (register,) = [a for a in actions if a not in nodes]
+    handler = register.args[0]
+    assert type(register).__name__ == "RegisterEventHandler" and type(handler).__name__ == "OnProcessExit"
+    assert handler.kwargs["target_action"] is nodes[list(demo).index("mission")]
+    (emit,) = handler.kwargs["on_exit"]
+    assert type(emit).__name__ == "EmitEvent" and type(emit.kwargs["event"]).__name__ == "Shutdown"
+    assert all(int(n.kwargs["sigterm_timeout"]) > DRAIN_ON_STOP_S for n in nodes)  # the recorder's drain, then its close
+
+
+def test_without_dz_the_mission_keeps_the_scenario_s_own_height_step(monkeypatch):
+    values, actions = launched(monkeypatch, scenario="swap_sss")
+    (mission,) = [a for a in actions if a.kwargs.get("executable") == "mission"]
+    assert values["dz"] == "" and mission.kwargs["parameters"][-1] == {"scenario": "swap_sss"}
 
 
 @pytest.mark.parametrize("scenario", ["swap", "swap_sss", "swap_sls"])

@@ -95,7 +95,7 @@ REPEAT_GAP_S = 0.02
 #: How a stop arrives: signals sent to every process, REPEAT_GAP_S apart; "repeatedly": SIGINT
 #: every REPEAT_GAP_S until the process has exited (an impatient user; it also lands in the
 #: close and in the interpreter's teardown).
-STOPS = {"SIGINT": (signal.SIGINT,), "SIGINT-twice": (signal.SIGINT, signal.SIGINT), "SIGTERM": (signal.SIGTERM,),
+STOP_PATTERNS = {"SIGINT": (signal.SIGINT,), "SIGINT-twice": (signal.SIGINT, signal.SIGINT), "SIGTERM": (signal.SIGTERM,),
          "SIGINT-repeatedly": "repeatedly"}
 #: Most SIGINTs sent "repeatedly": 200 x 20 ms = 4 s, longer than any close here.
 MAX_REPEATS = 200
@@ -111,16 +111,16 @@ def _send_until_exit(nodes) -> None:
         time.sleep(REPEAT_GAP_S)
 
 
-@pytest.mark.parametrize("stop", list(STOPS))
+@pytest.mark.parametrize("stop", list(STOP_PATTERNS))
 def test_every_executable_of_the_graph_exits_cleanly_on_launch_s_signals(ros_graph, tmp_path, stop):
     args = {**EXECUTABLES, "recorder": ["--ros-args", "-p", f"output:={tmp_path / 'run.mcap'}"]}
     nodes = {exe: ros_graph.start(exe, *a) for exe, a in args.items()}
     for exe, node in nodes.items():
         wait_until(lambda: "ready: spinning" in node.output() or not node.running, 60.0, f"{exe}'s ready line")
         assert node.running, node.output()
-    if STOPS[stop] == "repeatedly":
+    if STOP_PATTERNS[stop] == "repeatedly":
         _send_until_exit(list(nodes.values()))
-    for i, sig in enumerate(() if STOPS[stop] == "repeatedly" else STOPS[stop]):
+    for i, sig in enumerate(() if STOP_PATTERNS[stop] == "repeatedly" else STOP_PATTERNS[stop]):
         if i:
             time.sleep(REPEAT_GAP_S)  # the scenario's timing, not a wait for an outcome
         for node in nodes.values():
