@@ -15,7 +15,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import Sequence
+from typing import Callable, Sequence
 
 from lingp_mpc_ros.errors import LingpError
 
@@ -64,10 +64,13 @@ class Launcher:
         self.processes.append(process)
         return process
 
-    def wait(self, process: Process, timeout_s: float) -> int:
-        """Wait for ``process`` to exit; fail if another process dies first or time runs out."""
+    def wait(self, process: Process, timeout_s: float, on_poll: Callable[[], None] | None = None) -> int:
+        """Wait for ``process`` to exit; fail if another process dies first or time runs out.
+        ``on_poll()`` runs at every poll (e.g. to follow a log)."""
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
+            if on_poll is not None:
+                on_poll()
             code = process.popen.poll()
             if code is not None:
                 return code

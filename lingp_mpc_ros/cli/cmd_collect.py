@@ -9,13 +9,18 @@ from __future__ import annotations
 
 import json
 
+#: Wall time (s) between two progress lines when stderr is not a terminal.
+PLAIN_PERIOD_S = 10.0
+
 
 def _run(args) -> int:
     from pathlib import Path
 
     from lingp_mpc_ros.experiments.collect import fly_collection
+    from lingp_mpc_ros.progress import Progress
 
-    results = fly_collection(Path(args.out), args.preset, args.seed, scenario=args.scenario)
+    progress = Progress(0, "lingp collect", plain_period_s=PLAIN_PERIOD_S)  # on stderr: stdout is the JSON
+    results = fly_collection(Path(args.out), args.preset, args.seed, scenario=args.scenario, progress=progress)
     metrics = [r.metrics for r in results.values()]
     print(json.dumps({"bag": str(next(iter(results))), "bags": [str(b) for b in results], "scenario": args.scenario,
                       "preset": args.preset, "seed": int(args.seed),

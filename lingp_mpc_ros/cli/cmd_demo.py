@@ -19,11 +19,17 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import time
 from datetime import datetime, timezone
 from pathlib import Path
 
 from lingp_mpc_ros.errors import LingpError
+
+#: The mission node's log lines that mark its progress (nodes/mission.py): a phase starts, the
+#: GP refit after a collection ends (with a model or without), the mission ends.
+MISSION_EVENT = re.compile(r"\]: (phase \S+ with .*|GP model version .*|GP refit failed.*|/gp/refit is not available.*"
+                           r"|mission done .*)$")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -48,6 +54,7 @@ def run(args: argparse.Namespace) -> int:
     from lingp_mpc_ros.params import params_dir
     from lingp_mpc_ros.planning import load_planner_params
     from lingp_mpc_ros.planning.scenarios import scenario_dz_m
+    from lingp_mpc_ros.progress import Progress
 
     dz_m = scenario_dz_m(args.scenario, load_planner_params()) if args.dz is None else args.dz
     run_dir = Path(args.out) / datetime.now(timezone.utc).strftime("%Y%m%dT%H%M%SZ")
@@ -66,7 +73,8 @@ def run(args: argparse.Namespace) -> int:
         for name, (exe, node_args) in group_into_processes(nodes, process_layout()).items():
             launch.start(name, exe, *node_args)
         mission = launch.start("mission", mission_exe, *mission_args)
-        code = launch.wait(mission, args.timeout)
+        progress = Progress(mission_steps(graph["mission"].params), "lingp demo")
+        code = launch.wait(mission, args.timeout, MissionLog(mission.log_path, progress).poll)
         if code != 0:
             raise LingpError(f"the mission failed (exit code {code}); see {mission.log_path}")
     title = f"{args.scenario} at dz = {dz_m} m, preset {args.preset}, seed {args.seed}"
@@ -98,3 +106,39 @@ def worst_drone_reports(by_drone: dict) -> list[tuple[str, str, float]]:
         drone = max(rms, key=rms.get)
         out.append((name, drone, rms[drone]))
     return out
+
+
+def mission_steps(mission_params) -> int:
+    """How many :data:`MISSION_EVENT` lines the mission logs: one per phase, one per refit, its end.
+
+    ``mission_params``: the mission's parameters set on top of params/nodes.yaml's."""
+    from lingp_mpc_ros.params import node_params
+
+    params = {**node_params("nodes.yaml", "mission"), **mission_params}
+    kinds = [str(p).split(":")[0] for p in params["phases"]]
+    refits = kinds.count("collect") if params["refit_after_collect"] else 0
+    return len(kinds) + refits + 1
+
+
+class MissionLog:
+    """Follows the mission node's log file; each :data:`MISSION_EVENT` line advances ``progress``."""
+
+    def __init__(self, path: Path, progress) -> None:
+        self.path = Path(path)
+        self.progress = progress
+        self._offset = 0
+
+    def poll(self) -> None:
+        """Handle the complete lines written since the last poll."""
+        try:
+            with self.path.open("rb") as log:
+                log.seek(self._offset)
+                chunk = log.read()
+        except FileNotFoundError:
+            return
+        complete = chunk[:chunk.rfind(b"\n") + 1]
+        self._offset += len(complete)
+        for line in complete.decode(errors="replace").splitlines():
+            event = MISSION_EVENT.search(line)
+            if event:
+                self.progress.advance(event.group(1))

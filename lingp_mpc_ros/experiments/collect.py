@@ -11,6 +11,7 @@ from lingp_mpc_ros.roles.fly_params import FlyParams, load_fly_params
 from lingp_mpc_ros.experiments.plans import FlightPlan, collect_plan, scenario_plan
 from lingp_mpc_ros.experiments.runner import FlightResult, run_flight
 from lingp_mpc_ros.planning import PlannerParams, load_planner_params
+from lingp_mpc_ros.progress import Progress
 
 COLLECT_BAG = "collect.mcap"
 
@@ -41,20 +42,27 @@ def collection_plans(scenario: str, fly: FlyParams, planner: PlannerParams) -> d
 
 
 def fly_collection(out_dir: Path, preset: str = "realistic", seed: int = 0, fly: Optional[FlyParams] = None,
-                   planner: Optional[PlannerParams] = None, scenario: str = "swap") -> dict[Path, FlightResult]:
+                   planner: Optional[PlannerParams] = None, scenario: str = "swap",
+                   progress: Optional[Progress] = None) -> dict[Path, FlightResult]:
     """Fly the collection flights (:func:`collection_plans`) with nominal LinMPC into ``out_dir``.
 
     Nominal LinMPC (not the PID) flies them because the force samples need the motor
     commands (``/cfN/cmd_motors``), exactly as in the ROS graph. Returns bag path -> result;
     every bag is one flight (``lingp gp fit --flight BAG --flight BAG ...``), and names its
-    drones' vehicle types.
+    drones' vehicle types. ``progress`` (its total is set here) advances per simulated second.
     """
     fly = fly or load_fly_params()
     planner = planner or load_planner_params()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    return {out / name: run_flight(plan, "linmpc", preset, seed, bag_path=out / name, fly=fly)
-            for name, plan in collection_plans(scenario, fly, planner).items()}
+    plans = collection_plans(scenario, fly, planner)
+    if progress is not None:
+        progress.total = sum(int(plan.duration_s) for plan in plans.values())  # a step per simulated second
+    results = {}
+    for name, plan in plans.items():
+        on_second = None if progress is None else (lambda t_s, name=name: progress.advance(f"{name} t = {t_s:.0f} s"))
+        results[out / name] = run_flight(plan, "linmpc", preset, seed, bag_path=out / name, fly=fly, on_second=on_second)
+    return results
 
 
 def fit_from_bag(bag_path: Path, params_file: str = "gp.yaml"):

@@ -113,7 +113,8 @@ def run_flight(plan: FlightPlan, controller: str, preset: str = "realistic", see
                sim_extra_overrides: Optional[dict] = None, upper_controller: Optional[str] = None,
                nmpc_params: Optional[NmpcParams] = None,
                estimator: Optional[ForceEstimatorCore] = None,
-               linmpc_factory: Optional[Callable[[str, MpcParams], object]] = None) -> FlightResult:
+               linmpc_factory: Optional[Callable[[str, MpcParams], object]] = None,
+               on_second: Optional[Callable[[float], None]] = None) -> FlightResult:
     """Fly ``plan`` in the simulator with ``controller`` and return its metrics.
 
     Parameters
@@ -151,6 +152,8 @@ def run_flight(plan: FlightPlan, controller: str, preset: str = "realistic", see
         ``(drone, mpc_params) -> controller`` for the ``linmpc``/``linmpc_lingp``/``oracle``
         roles instead of :class:`LinMpcController` (e.g. the C step,
         :class:`~lingp_mpc_ros.onchip.host.CLinMpcController`); same ``step`` interface.
+    on_second
+        Called with the sim time (s) after each simulated second (a command's progress).
     """
     from sim_bridge.commands import MotorCommand, SetpointCommand
     from sim_bridge.config import load_sim_config
@@ -187,7 +190,7 @@ def run_flight(plan: FlightPlan, controller: str, preset: str = "realistic", see
     try:
         roles = {d: (controller if d == fly.lower_drone else upper_controller) for d in names}
         return _fly(sim, cfg, plan, roles, controller, preset, seed, gp_model, fly, mpc_params, nmpc_params,
-                    estimator, record, bag_path, MotorCommand, SetpointCommand, Scenario, linmpc_factory)
+                    estimator, record, bag_path, MotorCommand, SetpointCommand, Scenario, linmpc_factory, on_second)
     finally:
         record.close()
         sim.close()
@@ -222,7 +225,7 @@ def _oracle_lingp(t_s: float, drone: str, neighbours: list[str], force_n: np.nda
 
 
 def _fly(sim, cfg, plan, roles, controller, preset, seed, gp_model, fly, mpc_params, nmpc_params, estimator, record,
-         bag_path, MotorCommand, SetpointCommand, Scenario, linmpc_factory) -> FlightResult:
+         bag_path, MotorCommand, SetpointCommand, Scenario, linmpc_factory, on_second) -> FlightResult:
     names = cfg.drone_names
     n = len(names)
     dt = cfg.control_dt_s
@@ -267,9 +270,12 @@ def _fly(sim, cfg, plan, roles, controller, preset, seed, gp_model, fly, mpc_par
 
     truth, estimate, mocap = state, state, ()
     wall0 = time.perf_counter()
+    steps_per_s = max(1, int(round(1.0 / dt)))
     for k in range(steps + 1):
         t = k * dt
         t_log[k] = t
+        if on_second is not None and k > 0 and k % steps_per_s == 0:
+            on_second(t)
         pos[k] = truth.position_m
         rpy[k] = truth.rpy_rad
         for i, d in enumerate(names):

@@ -19,7 +19,7 @@ from typing import Callable, Optional, Sequence
 from lingp_mpc_ros.errors import ParameterError
 from lingp_mpc_ros.sweep.cell import Cell, cached_result, execute_cell
 from lingp_mpc_ros.sweep.options import WORKER_ENV, SweepOptions
-from lingp_mpc_ros.sweep.progress import Progress
+from lingp_mpc_ros.progress import Progress
 
 Describe = Callable[[Cell, dict], str]
 

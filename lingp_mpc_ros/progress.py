@@ -1,4 +1,9 @@
-"""Progress of a long command: a bar on a terminal, plain lines otherwise (issues 16 and 19)."""
+"""Progress of a long command: a bar on a terminal, plain lines otherwise (issues 16 and 19).
+
+One helper for every command that runs longer than a few seconds: ``lingp table`` and ``lingp gap
+benchmark`` (a step per sweep cell, :mod:`lingp_mpc_ros.sweep`), ``lingp collect`` (a step per
+simulated second) and ``lingp demo`` (a step per mission event).
+"""
 
 from __future__ import annotations
 
@@ -17,16 +22,21 @@ class Progress:
 
     On a tty the bar is redrawn in place (the last message after it); otherwise each step is
     one line ``<label> [k/n] <message> (elapsed m:ss, left ~m:ss)``, which logs and CI keep.
-    The estimate is the mean time per finished step times the steps left.
+    The estimate is the mean time per finished step times the steps left. ``plain_period_s``
+    > 0: of many small steps (a simulated second each), plain lines come at most that often
+    (wall time), and at the last step; notes always.
     """
 
-    def __init__(self, total: int, label: str, stream: Optional[TextIO] = None, width: int = 24) -> None:
+    def __init__(self, total: int, label: str, stream: Optional[TextIO] = None, width: int = 24,
+                 plain_period_s: float = 0.0) -> None:
         self.total = int(total)
         self.label = label
         self.stream = stream or sys.stderr
         self.width = width
         self.done = 0
+        self.plain_period_s = float(plain_period_s)
         self._t0 = time.monotonic()
+        self._last_plain_s = -float("inf")
         self._tty = bool(getattr(self.stream, "isatty", lambda: False)())
 
     def _times(self) -> str:
@@ -41,7 +51,10 @@ class Progress:
     def advance(self, message: str = "", steps: int = 1) -> None:
         """``steps`` more are done; ``message`` says what."""
         self.done = min(self.total, self.done + steps)
-        self._emit(message)
+        now = time.monotonic()
+        if self._tty or self.done >= self.total or now - self._last_plain_s >= self.plain_period_s:
+            self._last_plain_s = now
+            self._emit(message)
 
     def _emit(self, message: str) -> None:
         if self._tty:
