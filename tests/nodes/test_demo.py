@@ -78,6 +78,8 @@ def test_ctrl_c_stops_the_whole_graph_and_closes_the_bag_foxglove_can_show(tmp_p
         if demo.poll() is None:
             demo.kill()
     assert demo.returncode == 130, output
+    # Its progress: the first of the mission's 5 events (3 phases, the refit, the end), a line as stdout is a pipe.
+    assert re.search(r"^lingp demo \[1/5\] phase 0:collect with linmpc: t = ", output, re.MULTILINE), output
     wait_until(lambda: not _children_alive(children), timeout_s=30, what="every node process to exit")
     bag = next(runs.glob("*/run.mcap"))
     info = bag_info(bag)
