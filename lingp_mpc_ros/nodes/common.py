@@ -377,11 +377,13 @@ class ServiceThread:
     """
 
     def __init__(self, owner: Node, suffix: str) -> None:
-        # Not renamed by the process's arguments: ros2 launch's Node(name=...) passes a global
+        # Its own name wins over the process's: ros2 launch's Node(name=...) passes a global
         # `-r __node:=<name>`, which would give this node its owner's name (two nodes of one name:
-        # "Publisher already registered for node name"). The namespace is the owner's, remaps included.
-        self.node = rclpy.create_node(f"{owner.get_name()}_{suffix}", namespace=owner.get_namespace(),
-                                      context=owner.context, use_global_arguments=False)
+        # "Publisher already registered for node name"). A node's own arguments take precedence
+        # over the global ones, which still apply otherwise (topic and service remaps).
+        name = f"{owner.get_name()}_{suffix}"
+        self.node = rclpy.create_node(name, namespace=owner.get_namespace(), context=owner.context,
+                                      cli_args=["--ros-args", "-r", f"__node:={name}"])
         self._executor = make_executor(owner.context)
         self._executor.add_node(self.node)
         self._stop = threading.Event()
