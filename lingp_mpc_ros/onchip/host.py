@@ -153,10 +153,8 @@ def step_arrays(problem: MpcProblem, x, reference, neighbour_positions, lingp):
     x0, nb = checked_step_inputs(x, neighbour_positions, n)
     x_ref, u_ref = reference_states(reference, n, problem.params.model.gravity_mps2)
     nb = np.zeros((0, n + 1, 3)) if nb is None else nb
-    checked = checked_lingp(lingp, nb.shape[0])
+    checked = checked_lingp(lingp, nb.shape[0])  # without neighbours it gives D as (0, 3, 3)
     d_mat, c_n = (np.zeros((0, 3, 3)), np.zeros(3)) if checked is None else checked
-    if nb.shape[0] == 0:
-        d_mat = np.zeros((0, 3, 3))
     return x0, x_ref, u_ref, nb, d_mat, c_n
 
 
