@@ -76,7 +76,12 @@ def run(args: argparse.Namespace) -> int:
             launch.start(name, exe, *node_args)
         mission = launch.start("mission", mission_exe, *mission_args)
         progress = Progress(mission_steps(graph["mission"].params), "lingp demo")
-        code = launch.wait(mission, args.timeout, MissionLog(mission.log_path, progress).poll)
+        mission_log = MissionLog(mission.log_path, progress)
+        try:
+            code = launch.wait(mission, args.timeout, mission_log.poll)
+        except KeyboardInterrupt:
+            mission_log.poll()  # the progress shows what the mission did up to the Ctrl-C
+            raise
         if code != 0:
             raise LingpError(f"the mission failed (exit code {code}); see {mission.log_path}")
     title = f"{args.scenario} at dz = {dz_m} m, preset {args.preset}, seed {args.seed}"
