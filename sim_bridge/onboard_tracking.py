@@ -53,8 +53,7 @@ class OnboardTracking:
         self.gains = gains
         self.vehicle = vehicle
         self.dt_s = float(dt_s)
-        self._allocate = RotorAllocation(vehicle.kf_n_per_radps2, vehicle.km_nm_per_radps2, vehicle.arm_m,
-                                         vehicle.rotor_speed_min_radps, vehicle.rotor_speed_max_radps)
+        self._allocate = RotorAllocation.of_vehicle(vehicle)
         self._inertia = np.asarray(vehicle.inertia_kgm2, dtype=float)
         self._kp = np.asarray(gains.position_kp_per_s2, dtype=float)
         self._ki = np.asarray(gains.position_ki_per_s3, dtype=float)

@@ -64,6 +64,12 @@ class RotorAllocation:
         self.u_min = rotor_speed_min_radps ** 2
         self.u_max = rotor_speed_max_radps ** 2
 
+    @classmethod
+    def of_vehicle(cls, vehicle) -> "RotorAllocation":
+        """The allocation of ``vehicle`` (a :class:`sim_bridge.config.DroneParams`: kf, km, arm, rotor-speed limits)."""
+        return cls(vehicle.kf_n_per_radps2, vehicle.km_nm_per_radps2, vehicle.arm_m,
+                   vehicle.rotor_speed_min_radps, vehicle.rotor_speed_max_radps)
+
     def __call__(self, thrust_n: float, torque_nm: np.ndarray) -> tuple[np.ndarray, bool]:
         """(4,) squared rotor speeds ((rad/s)^2) and whether any had to be clipped."""
         u = self._mixer_inv @ np.concatenate([[thrust_n], torque_nm])
