@@ -49,3 +49,8 @@
     # the onboard PID runs at the control rate and its command is held over the period anyway; finer physics steps
     # only refine the rigid-body integration, by the amount measured.
     rerun_physics_rate_hz: 100.0
+    # The re-runs (no effects, all, the first-ranked alone) fly at once as copies of the swarm in one simulation, this
+    # far apart along x (m): the fitted effects see only their own copy's drones, the simulator's own effects and noise
+    # are off and bodies this far apart never touch, so each copy flies what a run of its own would (to rounding;
+    # tests/gap/test_gap_simrun.py), at the per-step overhead of one simulation instead of three.
+    rerun_copy_spacing_m: 100.0

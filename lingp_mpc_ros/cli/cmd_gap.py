@@ -49,7 +49,7 @@ def _real_tracking(paths, flights, sim_config_path, params, fd_params):
     rates = {"physics_rate_hz": params.rerun_physics_rate_hz}
     config = load_sim_config(sim_config_path, overrides=all_effects_off({"drones": drones, **rates}))
     tracks = {f.name: (f.t_s - t0, f.position_m) for f in flights}
-    return TrackingRerun(config, tracks, refs, span), ""
+    return TrackingRerun(config, tracks, refs, span, copy_spacing_m=params.rerun_copy_spacing_m), ""
 
 
 def _registry_for(path, vehicles):
@@ -111,11 +111,7 @@ def _diagnose(args) -> int:
     else:
         tracking, note = _real_tracking(args.real, flights, args.sim_config, params, fd_params)
         notes += [note] if note else []
-    try:
-        diag = diagnose(flights, params, fd_params=fd_params, tracking=tracking, notes=notes)
-    finally:
-        if tracking is not None:
-            tracking.close()
+    diag = diagnose(flights, params, fd_params=fd_params, tracking=tracking and tracking.fly, notes=notes)
     cross = None
     if args.eval:
         other = [f for p in args.eval for f in load(p)]

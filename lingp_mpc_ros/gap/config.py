@@ -57,6 +57,8 @@ class GapParams:
         a shorter span than ``rerun_min_span_s`` (s) is skipped, with the reason in the report.
     rerun_physics_rate_hz
         Physics rate (Hz) of the re-run (a multiple of the control rate of params/timing.yaml).
+    rerun_copy_spacing_m
+        The re-runs fly as copies of the swarm in one simulation, this far apart along x (m).
     """
 
     min_thrust_fraction: float = 0.5
@@ -89,6 +91,7 @@ class GapParams:
     rerun_margin_s: float = 1.0
     rerun_min_span_s: float = 2.0
     rerun_physics_rate_hz: float = 100.0
+    rerun_copy_spacing_m: float = 100.0
 
     def __post_init__(self) -> None:
         if isinstance(self.ground_z_m, Mapping):
@@ -97,7 +100,7 @@ class GapParams:
         if not 0.0 < self.test_fraction < 1.0:
             raise ParameterError(f"gap.test_fraction: got {self.test_fraction}, expected in (0, 1)")
         for name in ("split_block_s", "region_min_magnitude_g", "consequence_horizon_s", "region_max_share",
-                     "rerun_physics_rate_hz"):
+                     "rerun_physics_rate_hz", "rerun_copy_spacing_m"):
             if not float(getattr(self, name)) > 0:
                 raise ParameterError(f"gap.{name}: got {getattr(self, name)}, expected > 0")
         for name in ("penalty_per_effect", "min_effect_z", "significant_gap_fraction", "significant_gap_rms_g",

@@ -158,7 +158,7 @@ def diagnose(flights: Sequence[FlightData], params: Optional[GapParams] = None,
              eval_flights: Optional[Sequence[FlightData]] = None,
              library: Optional[Sequence[CandidateEffect]] = None,
              fd_params: Optional[FlightDataParams] = None,
-             tracking: Optional[Callable[[Sequence[FittedEffect]], float]] = None,
+             tracking: Optional[Callable[[Sequence[Sequence[FittedEffect]]], Sequence[float]]] = None,
              notes: Sequence[str] = ()) -> GapDiagnosis:
     """Diagnose the sim-to-real gap of one flight.
 
@@ -174,10 +174,10 @@ def diagnose(flights: Sequence[FlightData], params: Optional[GapParams] = None,
     library
         Candidate effects (default: :func:`~lingp_mpc_ros.gap.effects.default_library`).
     tracking
-        Optional callable (fitted effects) -> sim-vs-real tracking difference RMS (m) of a simulator
-        re-run with those effects (see :mod:`lingp_mpc_ros.gap.simrun`; it need not fly a set of
-        forces twice); called without effects (``gap_before``), with all (``gap_after``) and with the
-        first-ranked alone.
+        Optional callable (sets of fitted effects) -> per set, the sim-vs-real tracking difference RMS (m)
+        of a simulator re-run with those effects (e.g. :meth:`lingp_mpc_ros.gap.simrun.TrackingRerun.fly`;
+        it need not fly a set of forces twice); called once, with no effects (``gap_before``), all
+        (``gap_after``) and the first-ranked alone.
     notes
         Lines for the report (e.g. why the re-run was skipped).
     """
@@ -236,9 +236,6 @@ def diagnose(flights: Sequence[FlightData], params: Optional[GapParams] = None,
             message = f"explained by {', '.join(f.name for f in fitted)}"
     before = gap_metrics(ev_data, None, test, params.horizons_steps)
     after = gap_metrics(ev_data, predict_effects(fitted_report, ev_data), test, params.horizons_steps)
-    if tracking is not None:
-        before["tracking_rms_cm"] = tracking([]) * 100.0
-        after["tracking_rms_cm"] = tracking(fitted_report) * 100.0
     k = consequence_steps(ev_data, params.consequence_horizon_s)
     nominal_cm = openloop_quantile_cm(ev_data, k, None, test, params.consequence_quantile)
     ranked = []
@@ -248,11 +245,14 @@ def diagnose(flights: Sequence[FlightData], params: Optional[GapParams] = None,
                                    f.params_std(), f.gain_z(), f.effect.summary, tuple(f.effect.aliases),
                                    nominal_cm, alone_cm))
     ranking = tuple(sorted(ranked, key=lambda r: -np.nan_to_num(r.openloop_gain_cm, nan=-np.inf)))
-    if tracking is not None and ranking:
+    if tracking is not None:
         # The re-run confirms the effect named as the cause in closed loop. The others' re-runs could not
         # change the ranking (the open-loop error ranks) and would cost one simulated flight each.
-        top = next(f for f in fitted_report if f.name == ranking[0].effect)
-        ranking = (dataclasses.replace(ranking[0], tracking_alone_cm=tracking([top]) * 100.0),) + ranking[1:]
+        top = [f for f in fitted_report if ranking and f.name == ranking[0].effect]
+        none_m, all_m, top_m = tracking([[], fitted_report, top])
+        before["tracking_rms_cm"], after["tracking_rms_cm"] = none_m * 100.0, all_m * 100.0
+        if ranking:
+            ranking = (dataclasses.replace(ranking[0], tracking_alone_cm=top_m * 100.0),) + ranking[1:]
     if verdict in (EXPLAINED, PARTLY):  # name the effects in the order of their consequence
         message = message.replace(", ".join(f.name for f in fitted), ", ".join(r.effect for r in ranking), 1)
     return GapDiagnosis(

@@ -39,11 +39,18 @@ class Reference:
 
 
 class _SwarmRows:
-    """The swarm's state now as diagnosis rows (one per drone); what does not change is built once."""
+    """The swarm's state now as diagnosis rows (one per drone); what does not change is built once.
 
-    def __init__(self, mass_kg: np.ndarray, ground_z_m: float, vehicle_types: Sequence[str]) -> None:
+    ``group`` (N,) names the copy of the swarm each drone belongs to (:class:`TrackingRerun` flies
+    several copies in one world): a drone's neighbours are the other drones of its copy.
+    """
+
+    def __init__(self, mass_kg: np.ndarray, ground_z_m: float, vehicle_types: Sequence[str],
+                 group: Optional[np.ndarray] = None) -> None:
         n = mass_kg.size
-        self._others = np.array([[j for j in range(n) if j != i] for i in range(n)], dtype=int).reshape(n, n - 1)
+        group = np.zeros(n, dtype=int) if group is None else np.asarray(group, dtype=int)
+        others = [[j for j in range(n) if j != i and group[j] == group[i]] for i in range(n)]
+        self._others = np.array(others, dtype=int).reshape(n, len(others[0]))
         self._mass, self._ground_z_m = mass_kg, ground_z_m
         self._fixed = dict(drone=np.arange(n), segment=np.arange(n), mass_kg=mass_kg, residual_n=np.zeros((n, 3)),
                            vbat_v=np.full(n, np.nan), dt_s=np.full(n, 0.01), test=np.zeros(n, dtype=bool),
@@ -62,22 +69,26 @@ class _SwarmRows:
 def effect_hook(fitted: FittedEffect, thrust_of: Callable[[], np.ndarray], mass_kg: np.ndarray,
                 physics_dt_s: float, ground_z_m: float = 0.0,
                 vehicle_types: Optional[Sequence[str]] = None) -> Callable:
-    """A SwarmSim external force for one fitted effect (see :func:`effects_hook`)."""
-    return effects_hook([fitted], thrust_of, mass_kg, physics_dt_s, ground_z_m, vehicle_types)
+    """A SwarmSim external force for one fitted effect on one swarm (see :func:`copies_hook`)."""
+    mass = np.asarray(mass_kg, dtype=float)
+    return copies_hook([[fitted]], np.zeros(mass.size, dtype=int), thrust_of, mass, physics_dt_s, ground_z_m,
+                       vehicle_types)
 
 
-def effects_hook(fitted: Sequence[FittedEffect], thrust_of: Callable[[], np.ndarray], mass_kg: np.ndarray,
-                 physics_dt_s: float, ground_z_m: float = 0.0,
-                 vehicle_types: Optional[Sequence[str]] = None) -> Callable:
-    """One SwarmSim external force: the sum of the fitted effects' forces.
+def copies_hook(sets: Sequence[Sequence[FittedEffect]], group: np.ndarray, thrust_of: Callable[[], np.ndarray],
+                mass_kg: np.ndarray, physics_dt_s: float, ground_z_m: float = 0.0,
+                vehicle_types: Optional[Sequence[str]] = None) -> Callable:
+    """One SwarmSim external force for copies of a swarm in one world: copy c feels the effects ``sets[c]``.
 
     The swarm's state is turned into rows once per physics step for all effects (the re-run's
-    cost is per-call overhead at two or three drones, not arithmetic).
+    cost is per-call overhead at a few drones, not arithmetic).
 
     Parameters
     ----------
-    fitted
-        Force effects (measurement effects such as mocap latency are the caller's to leave out).
+    sets
+        Per copy, its force effects (measurement effects such as mocap latency are the caller's to leave out).
+    group
+        (N,) copy index of every drone; a drone's neighbours are the other drones of its copy.
     thrust_of
         Callable returning the current (N,) total rotor thrust (N) of every drone.
     mass_kg
@@ -88,13 +99,24 @@ def effects_hook(fitted: Sequence[FittedEffect], thrust_of: Callable[[], np.ndar
         (N,) vehicle type of every drone (type-pair effects such as downwash need them; default ``"unknown"``).
     """
     mass = np.asarray(mass_kg, dtype=float)
+    group = np.asarray(group, dtype=int)
     types = tuple(vehicle_types) if vehicle_types is not None else ("unknown",) * mass.size
-    forces = [_lag_force(f, physics_dt_s) if f.name == "motor_lag" else f.predict for f in fitted]
-    rows = _SwarmRows(mass, ground_z_m, types)
+    # each distinct effect runs once per step on every row (its filter state per row) and acts on the rows of
+    # the copies that have it: the first-ranked effect alone and all effects share the first one's evaluation
+    acts: dict = {}
+    for c, fitted in enumerate(sets):
+        for f in fitted:
+            acts.setdefault(id(f), [f, np.zeros(mass.size, dtype=bool)])[1] |= group == c
+    forces = [(mine[:, None], _lag_force(f, physics_dt_s) if f.name == "motor_lag" else f.predict)
+              for f, mine in acts.values()]
+    rows = _SwarmRows(mass, ground_z_m, types, group)
 
     def hook(t_s, swarm):
         data = rows(swarm, np.asarray(thrust_of(), dtype=float))
-        return sum(force(data) for force in forces)
+        out = np.zeros((mass.size, 3))
+        for mine, force in forces:
+            out += np.where(mine, force(data), 0.0)
+        return out
 
     return hook
 
@@ -118,9 +140,15 @@ def _lag_force(fitted: FittedEffect, physics_dt_s: float) -> Callable[[GapData],
 
 
 class TrackingRerun:
-    """Re-runs of a tracked flight in one simulator (reset between runs), one call per set of effects.
+    """Re-runs of a tracked flight: every set of effects asked for at once flies in one simulation.
 
-    The references and the logged positions are sampled at the re-run's control instants once.
+    Each set flies its own copy of the swarm, the copies ``copy_spacing_m`` apart along x in one
+    PyBullet world: the re-run's simulation has no random parts (effects and noise off) and no force
+    between copies (the fitted effects see only the drones of their own copy, and the world's
+    contacts only the ground), so copy c flies what a run of its own would, to the rounding of
+    positions ``c copy_spacing_m`` from the origin; one world costs the per-step overhead once
+    instead of once per run. The references and the logged positions are sampled at the re-run's
+    control instants once.
 
     Parameters
     ----------
@@ -132,13 +160,15 @@ class TrackingRerun:
         Drone name -> :class:`Reference`; the i-th entry flies as the config's i-th drone.
     t_span_s
         (start, end) of the re-run on the flight clock.
+    copy_spacing_m
+        Distance (m) between the copies of the swarm along x.
     """
 
     def __init__(self, config, flights_positions: Mapping[str, tuple], references: Mapping[str, Reference],
-                 t_span_s: tuple, seed: int = 0) -> None:
+                 t_span_s: tuple, seed: int = 0, copy_spacing_m: float = 100.0) -> None:
         names = list(references)
-        self._config, self._seed = config, seed
-        self._sim_names = list(config.drone_names)[: len(names)]
+        self._config, self._seed, self._spacing_m = config, seed, float(copy_spacing_m)
+        self._drones = tuple(config.drones)[: len(names)]
         t0, t1 = t_span_s
         steps = int((t1 - t0) / config.control_dt_s)
         # command of step k at t0 + k dt; its result is compared with the log at t0 + (k + 1) dt
@@ -150,71 +180,74 @@ class TrackingRerun:
             p = _interp_rows(t_cmd, ref.t_s, ref.position_m)
             v = _interp_rows(t_cmd, ref.t_s, ref.velocity_mps) if ref.velocity_mps is not None else None
             self._setpoints.append((p, v))
-        self._logged, self._inside = [], []
-        for n in names:
-            tl, pl = flights_positions[n]
-            self._logged.append(_interp_rows(t_res, tl, pl))
-            self._inside.append((t_res >= tl[0]) & (t_res <= tl[-1]))
-        self._start = {sn: tuple(float(c) for c in _interp_rows(np.array([t0]), *flights_positions[n])[0])
-                       for sn, n in zip(self._sim_names, names)}
+        self._logged = np.stack([_interp_rows(t_res, *flights_positions[n]) for n in names], axis=1)  # (K, n, 3)
+        self._inside = np.stack([(t_res >= flights_positions[n][0][0]) & (t_res <= flights_positions[n][0][-1])
+                                 for n in names], axis=1)
+        self._start = np.stack([_interp_rows(np.array([t0]), *flights_positions[n])[0] for n in names])
         self._steps = steps
-        self._sim = None
         self._flown: dict = {}
 
-    def __call__(self, fitted: Sequence[FittedEffect]) -> float:
-        """RMS distance (m) between simulated and logged positions with ``fitted`` as external forces.
+    def fly(self, sets: Sequence[Sequence[FittedEffect]]) -> list[float]:
+        """Per set of effects, the RMS distance (m) between simulated and logged positions with it as external forces.
 
         A set of force effects flown before is not flown again (measurement effects change nothing).
         """
-        forces = [f for f in fitted if f.name not in MEASUREMENT_EFFECTS]
-        key = tuple(sorted(id(f) for f in forces))
-        if key not in self._flown:
-            self._flown[key] = self._fly(forces)
-        return self._flown[key]
+        forces = [[f for f in fitted if f.name not in MEASUREMENT_EFFECTS] for fitted in sets]
+        keys = [tuple(sorted(id(f) for f in fs)) for fs in forces]
+        new = {}
+        for key, fs in zip(keys, forces):
+            if key not in self._flown:
+                new.setdefault(key, fs)
+        if new:
+            self._flown.update(zip(new, self._fly_copies(list(new.values()))))
+        return [self._flown[key] for key in keys]
 
-    def _fly(self, forces: Sequence[FittedEffect]) -> float:
+    def _fly_copies(self, force_sets: Sequence[Sequence[FittedEffect]]) -> list[float]:
         from sim_bridge.commands import SetpointCommand
         from sim_bridge.swarm_sim import Scenario, SwarmSim
 
-        config = self._config
-        if self._sim is None:
-            self._sim = SwarmSim(config)
-        sim = self._sim
-        for name in sim.external_forces:
-            sim.remove_external_force(name)
-        sim.reset(Scenario(start_position_m=self._start, hover_start=True), seed=self._seed)
-        if forces:
-            kf = np.array([d.params.kf_n_per_radps2 for d in config.drones])
-            mass = np.array([d.params.mass_kg for d in config.drones])
-            sim.add_external_force("gap_effects", effects_hook(
-                forces, lambda: kf * np.sum(sim.rotor_speed_radps ** 2, axis=1), mass, config.physics_dt_s,
-                vehicle_types=[d.vehicle_type for d in config.drones]))
-        sq, count = 0.0, 0
-        for k in range(self._steps):
-            cmds = {sn: SetpointCommand(p[k], None if v is None else v[k])
-                    for sn, (p, v) in zip(self._sim_names, self._setpoints)}
-            res = sim.step(cmds)
-            for i, (logged, inside) in enumerate(zip(self._logged, self._inside)):
-                if inside[k]:
-                    sq += float(np.sum((res.states.position_m[i] - logged[k]) ** 2))
-                    count += 1
-        return math.sqrt(sq / max(count, 1))
-
-    def close(self) -> None:
-        if self._sim is not None:
-            self._sim.close()
-            self._sim = None
+        n, copies = len(self._drones), len(force_sets)
+        offset = np.zeros((copies * n, 3))
+        offset[:, 0] = np.repeat(np.arange(copies) * self._spacing_m, n)
+        names = [f"cf{k + 1}" for k in range(copies * n)]
+        config = dataclasses.replace(self._config, drones=tuple(
+            dataclasses.replace(d, name=name, start_position_m=tuple(float(c) for c in np.add(d.start_position_m, off)))
+            for d, name, off in zip(self._drones * copies, names, offset)))
+        config.validate()
+        start = np.tile(self._start, (copies, 1)) + offset
+        sim = SwarmSim(config)
+        try:
+            sim.reset(Scenario(start_position_m={nm: tuple(float(c) for c in p) for nm, p in zip(names, start)},
+                               hover_start=True), seed=self._seed)
+            group = np.repeat(np.arange(copies), n)
+            if any(force_sets):
+                kf = np.array([d.params.kf_n_per_radps2 for d in config.drones])
+                mass = np.array([d.params.mass_kg for d in config.drones])
+                sim.add_external_force("gap_effects", copies_hook(
+                    force_sets, group, lambda: kf * np.sum(sim.rotor_speed_radps ** 2, axis=1), mass,
+                    config.physics_dt_s, vehicle_types=[d.vehicle_type for d in config.drones]))
+            flown = np.empty((self._steps, copies * n, 3))
+            for k in range(self._steps):
+                cmds = {nm: SetpointCommand(p[k] + off, None if v is None else v[k])
+                        for nm, (p, v), off in zip(names, self._setpoints * copies, offset)}
+                flown[k] = sim.step(cmds).states.position_m
+        finally:
+            sim.close()
+        sq = np.sum((flown - offset - np.tile(self._logged, (1, copies, 1))) ** 2, axis=2)
+        inside = np.tile(self._inside, (1, copies))
+        rms = []
+        for g in range(copies):
+            mine = group == g
+            d2, ok = sq[:, mine], inside[:, mine]
+            rms.append(math.sqrt(float(np.sum(d2[ok])) / max(int(ok.sum()), 1)))
+        return rms
 
 
 def sim_tracking_rms(config, flights_positions: Mapping[str, tuple], references: Mapping[str, Reference],
                      fitted: Sequence[FittedEffect], t_span_s: tuple, seed: int = 0) -> float:
     """RMS distance (m) between simulated and logged positions when the sim tracks the logged references
     with ``fitted`` as external forces (one :class:`TrackingRerun`; measurement effects are skipped)."""
-    rerun = TrackingRerun(config, flights_positions, references, t_span_s, seed)
-    try:
-        return rerun(fitted)
-    finally:
-        rerun.close()
+    return TrackingRerun(config, flights_positions, references, t_span_s, seed).fly([fitted])[0]
 
 
 def _interp_rows(t: np.ndarray, t_log: np.ndarray, values: np.ndarray) -> np.ndarray:

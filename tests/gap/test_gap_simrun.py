@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from lingp_mpc_ros.gap.effects import ConstantBias, FittedEffect, MocapLatency, MotorLag
-from lingp_mpc_ros.gap.simrun import Reference, effect_hook, sim_tracking_rms
+from lingp_mpc_ros.gap.simrun import Reference, TrackingRerun, effect_hook, sim_tracking_rms
 from sim_bridge.commands import SetpointCommand
 from sim_bridge.config import all_effects_off, load_sim_config
 from sim_bridge.swarm_sim import Scenario, SwarmSim
@@ -79,6 +79,20 @@ def test_rerun_with_the_hidden_force_reproduces_the_log(flights):
     # Mocap latency is a measurement effect: it is not a force and leaves the re-run unchanged.
     latency = FittedEffect(MocapLatency(), (0.02,), np.array([1.0]), np.zeros(2), {})
     assert sim_tracking_rms(config, tracks, refs, [latency], span) == pytest.approx(truth, rel=1e-9)
+
+
+def test_copies_in_one_world_fly_what_separate_runs_fly(flights):
+    """The sets of effects asked for at once fly as copies of the swarm 100 m apart in one simulation: each
+    copy's RMS equals the run of its own set alone (a simulation per set). Tolerance 1e-9 relative: the
+    copies' positions carry the rounding of coordinates near 100 m (1e-14 m), not a different flight."""
+    config, ref, logged, _ = flights
+    tracks, refs, span = {"cf1": logged}, {"cf1": ref}, (T0_S, T0_S + 2.5)
+    lag = FittedEffect(MotorLag(), (0.05,), np.array([1.0]), np.zeros(2), {})
+    sets = [[], [_bias(BIAS_N), lag], [lag]]
+    together = TrackingRerun(config, tracks, refs, span).fly(sets)
+    alone = [sim_tracking_rms(config, tracks, refs, s, span) for s in sets]
+    assert len(set(np.round(alone, 6))) == 3, "test premise: the three sets fly differently"
+    np.testing.assert_allclose(together, alone, rtol=1e-9)
 
 
 def test_motor_lag_hook_is_the_exact_step_response():
