@@ -40,6 +40,10 @@
     consequence_horizon_s: 0.3      # effects are ranked by how much they cut the open-loop position error over this horizon (s)
     consequence_quantile: 0.99      # ... at this quantile of the start rows: brief strong pushes (a pass under a drone) are what a mean dilutes
     # how far it shrinks
+    # On another flight (cross-flight, --eval) a term carries over unless the source flight determines it only in
+    # combination with its effect's other terms: below min_effect_z and its variance inflated by them more than this
+    # factor (battery voltage and flight time fall together within a flight; gap/transfer.py)
+    transfer_max_inflation: 2.0
     horizons_steps: [1, 10, 25]     # k-step open-loop prediction error at these k (samples)
     sim_rerun: true                 # re-run tracked flights in SwarmSim (control rate: timing.yaml) with the fitted effects as external forces
     rerun_margin_s: 1.0             # the re-run flies the span all drones are airborne, less this at each end (s)

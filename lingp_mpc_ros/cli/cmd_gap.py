@@ -6,15 +6,16 @@ import json
 from pathlib import Path
 
 
-def _real_tracking(paths, flights, sim_config_path, params, fd_params):
+def _real_tracking(paths, flights, data, sim_config_path, params):
     """Tracking re-run for logs with a reference: the sim flies it, with the effects it is given.
+
+    ``data`` are the diagnosis rows of ``flights`` (their clock starts at the flight's first sample).
 
     Returns ``(TrackingRerun or None, note)``: the re-run maps fitted effects to the sim-vs-real
     tracking difference RMS (m); ``None`` with a note saying why the re-run is skipped.
     """
     import numpy as np
 
-    from lingp_mpc_ros.gap.dataset import build_gap_data
     from lingp_mpc_ros.gap.reference import reference_from_csv
     from lingp_mpc_ros.gap.simrun import TrackingRerun
 
@@ -27,7 +28,6 @@ def _real_tracking(paths, flights, sim_config_path, params, fd_params):
         refs[f.name] = ref
     # The span every drone is airborne, from the diagnosis' own airborne filter: logs may start or
     # end in the air, and a drone may hover the whole time.
-    data = build_gap_data(flights, params, fd_params, t_origin_s=t0)
     ends = []
     for i, f in enumerate(flights):
         t = data.t_s[data.drone == i]
@@ -94,8 +94,9 @@ def _parse_vehicles(items, paths) -> dict:
 def _diagnose(args) -> int:
     from lingp_mpc_ros.flightdata import load_flight, load_flightdata_params
     from lingp_mpc_ros.gap.config import load_gap_params
+    from lingp_mpc_ros.gap.crossflight import carry_over
     from lingp_mpc_ros.gap.dataset import build_gap_data
-    from lingp_mpc_ros.gap.diagnose import diagnose, predict_effects
+    from lingp_mpc_ros.gap.diagnose import diagnose
     from lingp_mpc_ros.gap.report import write_report
 
     params = load_gap_params(args.params)
@@ -103,24 +104,21 @@ def _diagnose(args) -> int:
     vehicles = _parse_vehicles(args.vehicle, list(args.real) + list(args.eval or []))
     load = lambda p: load_flight(p, fd_params, _registry_for(p, vehicles))  # noqa: E731
     flights = [f for p in args.real for f in load(p)]
+    data = build_gap_data(flights, params, fd_params)  # shared by the re-run's span, the diagnosis and the report
     tracking, notes = None, []
     if not params.sim_rerun or args.no_sim_rerun:
         notes.append("simulator re-run off (--no-sim-rerun or sim_rerun: false)")
     elif len(flights) != len(args.real):
         notes.append("simulator re-run skipped: it needs one CSV log (with its reference) per drone")
     else:
-        tracking, note = _real_tracking(args.real, flights, args.sim_config, params, fd_params)
+        tracking, note = _real_tracking(args.real, flights, data, args.sim_config, params)
         notes += [note] if note else []
-    diag = diagnose(flights, params, fd_params=fd_params, tracking=tracking and tracking.fly, notes=notes)
+    diag = diagnose(flights, params, fd_params=fd_params, tracking=tracking and tracking.fly, notes=notes, data=data)
     cross = None
     if args.eval:
-        other = [f for p in args.eval for f in load(p)]
-        ev = build_gap_data(other, params, fd_params)
-        pred = predict_effects(diag.fitted, ev)
-        rms = lambda r: float((r ** 2).sum(axis=1).mean() ** 0.5) / 9.80665e-3  # noqa: E731
+        other = build_gap_data([f for p in args.eval for f in load(p)], params, fd_params)
         cross = {"fit_on": [str(p) for p in args.real], "eval_on": [str(p) for p in args.eval],
-                 "before_g": rms(ev.residual_n), "after_g": rms(ev.residual_n - pred)}
-    data = build_gap_data(flights, params, fd_params)
+                 **carry_over(diag.fitted, data, other, params)}
     write_report(diag, data, args.out, cross, plots=not args.no_plots)
     print(json.dumps({"out": str(args.out), "verdict": diag.verdict, "top_effect": diag.top_effect,
                       "unexplained_fraction": round(diag.unexplained_fraction, 3)}))

@@ -59,6 +59,9 @@ class GapParams:
         Physics rate (Hz) of the re-run (a multiple of the control rate of params/timing.yaml).
     rerun_copy_spacing_m
         The re-runs fly as copies of the swarm in one simulation, this far apart along x (m).
+    transfer_max_inflation
+        On another flight, a gain below ``min_effect_z`` whose variance the effect's other gains inflate
+        more than this factor is left out (:mod:`lingp_mpc_ros.gap.transfer`).
     """
 
     min_thrust_fraction: float = 0.5
@@ -92,6 +95,7 @@ class GapParams:
     rerun_min_span_s: float = 2.0
     rerun_physics_rate_hz: float = 100.0
     rerun_copy_spacing_m: float = 100.0
+    transfer_max_inflation: float = 2.0
 
     def __post_init__(self) -> None:
         if isinstance(self.ground_z_m, Mapping):
@@ -100,7 +104,8 @@ class GapParams:
         if not 0.0 < self.test_fraction < 1.0:
             raise ParameterError(f"gap.test_fraction: got {self.test_fraction}, expected in (0, 1)")
         for name in ("split_block_s", "region_min_magnitude_g", "consequence_horizon_s", "region_max_share",
-                     "rerun_physics_rate_hz", "rerun_copy_spacing_m"):
+                     "rerun_physics_rate_hz", "rerun_copy_spacing_m",
+                     "transfer_max_inflation"):
             if not float(getattr(self, name)) > 0:
                 raise ParameterError(f"gap.{name}: got {getattr(self, name)}, expected > 0")
         for name in ("penalty_per_effect", "min_effect_z", "significant_gap_fraction", "significant_gap_rms_g",

@@ -1,4 +1,7 @@
-"""Cross-flight validation on real data: fit on one flight, measure the shrinkage on another."""
+"""Cross-flight validation on real data: fit on one flight, measure the shrinkage on another.
+
+What is carried over is :func:`~lingp_mpc_ros.gap.transfer.transferable`: the terms the source flight determines.
+"""
 
 from __future__ import annotations
 
@@ -7,8 +10,9 @@ from typing import Optional
 
 from lingp_mpc_ros.flightdata import load_flight
 from lingp_mpc_ros.gap.config import GapParams
-from lingp_mpc_ros.gap.dataset import GRAM_N, build_gap_data
+from lingp_mpc_ros.gap.dataset import GRAM_N, GapData, build_gap_data
 from lingp_mpc_ros.gap.diagnose import diagnose, predict_effects
+from lingp_mpc_ros.gap.transfer import transferable
 
 PAIRS = (
     ("nanobench/B2_circle_fast_rep1.csv", "nanobench/B3_figure8_slow_rep1.csv"),
@@ -27,10 +31,17 @@ def cross_flight_validation(real_dir: Path, params: Optional[GapParams] = None) 
         a, b = real_dir / fit_on, real_dir / eval_on
         if not (a.exists() and b.exists()):
             continue
-        diag = diagnose(load_flight(a), params)
-        ev = build_gap_data(load_flight(b), params)
-        pred = predict_effects(diag.fitted, ev)
-        rms = lambda r: float((r ** 2).sum(axis=1).mean() ** 0.5) / GRAM_N  # noqa: E731
+        source = build_gap_data(load_flight(a), params)
+        diag = diagnose(load_flight(a), params, data=source)
         out.append({"fit_on": fit_on, "eval_on": eval_on, "effects": [f.name for f in diag.fitted],
-                    "before_g": rms(ev.residual_n), "after_g": rms(ev.residual_n - pred)})
+                    **carry_over(diag.fitted, source, build_gap_data(load_flight(b), params), params)})
     return out
+
+
+def carry_over(fitted, source: GapData, other: GapData, params: Optional[GapParams] = None) -> dict:
+    """Residual force RMS (g, all rows of ``other``) before and after the effects fitted on ``source`` carry over,
+    and the carried-over effects' parameters."""
+    carried = transferable(fitted, source, params)
+    rms = lambda r: float((r ** 2).sum(axis=1).mean() ** 0.5) / GRAM_N  # noqa: E731
+    return {"before_g": rms(other.residual_n), "after_g": rms(other.residual_n - predict_effects(carried, other)),
+            "carried": {f.name: f.params() for f in carried}}

@@ -34,6 +34,7 @@ from lingp_mpc_ros.gap.effects import CandidateEffect, FittedEffect
 from lingp_mpc_ros.gap.openloop import kstep_position_error_m, kstep_rms_m
 from lingp_mpc_ros.gap.selection import select_effects
 from lingp_mpc_ros.gap.structure import explained_fraction, fit_structure
+from lingp_mpc_ros.gap.transfer import transferable
 from lingp_mpc_ros.gap.where import locate_regions
 
 NO_GAP = "no_significant_gap"
@@ -159,7 +160,7 @@ def diagnose(flights: Sequence[FlightData], params: Optional[GapParams] = None,
              library: Optional[Sequence[CandidateEffect]] = None,
              fd_params: Optional[FlightDataParams] = None,
              tracking: Optional[Callable[[Sequence[Sequence[FittedEffect]]], Sequence[float]]] = None,
-             notes: Sequence[str] = ()) -> GapDiagnosis:
+             notes: Sequence[str] = (), data: Optional[GapData] = None) -> GapDiagnosis:
     """Diagnose the sim-to-real gap of one flight.
 
     Parameters
@@ -180,16 +181,20 @@ def diagnose(flights: Sequence[FlightData], params: Optional[GapParams] = None,
         (``gap_after``) and the first-ranked alone.
     notes
         Lines for the report (e.g. why the re-run was skipped).
+    data
+        The rows of ``flights`` (:func:`~lingp_mpc_ros.gap.dataset.build_gap_data` with ``params`` and
+        ``fd_params``), if the caller has built them already.
     """
     params = params or GapParams()
-    data = build_gap_data(flights, params, fd_params)
+    data = build_gap_data(flights, params, fd_params) if data is None else data
     evaluation = "held-out blocks"
     if eval_flights is not None:
         data = data.with_test(np.zeros(len(data), dtype=bool))
         evaluation = "other flight"
     where = locate_regions(data, params)
     sel = select_effects(data, params, library)
-    fitted = list(sel.effects)
+    # on another flight, what carries over: the terms this flight determines (see gap.transfer)
+    fitted = list(sel.effects) if eval_flights is None else transferable(sel.effects, data, params)
     # scored on held-out blocks: of this flight, or of the other one (whose training blocks only
     # serve the library-free model's search of what the library leaves there)
     ev_data = data if eval_flights is None else build_gap_data(eval_flights, params, fd_params)

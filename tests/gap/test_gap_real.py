@@ -8,8 +8,8 @@ import math
 import pytest
 
 from lingp_mpc_ros.cli.cmd_gap import _real_tracking
-from lingp_mpc_ros.flightdata import FlightDataParams, load_flight
-from lingp_mpc_ros.gap import GapParams, diagnose
+from lingp_mpc_ros.flightdata import load_flight
+from lingp_mpc_ros.gap import GapParams, build_gap_data, diagnose
 
 NS = "neural-swarm"
 
@@ -78,14 +78,14 @@ def test_shared_swap_pair_no_crash_downwash_first_below_the_other_drone(real_dat
     paths = [real_data_dir / NS / f"dc21_swap_ss_03_{n}.csv" for n in ("cf50", "cf51")]
     flights = [f for p in paths for f in load_flight(p)]
     params = GapParams()
-    tracking, note = _real_tracking(paths, flights, "sim.yaml", params, FlightDataParams())
-    assert callable(tracking) and note == ""
+    tracking, note = _real_tracking(paths, flights, build_gap_data(flights, params), "sim.yaml", params)
+    assert tracking is not None and note == ""
     diag = diagnose(flights, params)
     assert diag.ranking[0].effect == "downwash" and diag.ranking[0].openloop_gain_cm > 0
     assert diag.where[0].label.startswith("below the other drone") and diag.where[0].channel == "force_z"
     short = [dataclasses.replace(f, **{k: getattr(f, k)[:300] for k in _SERIES if getattr(f, k) is not None})
              for f in flights]
-    tracking, note = _real_tracking(paths, short, "sim.yaml", params, FlightDataParams())
+    tracking, note = _real_tracking(paths, short, build_gap_data(short, params), "sim.yaml", params)
     assert tracking is None and "airborne together for" in note
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from scipy.signal import StateSpace, lsim
@@ -204,3 +206,53 @@ def test_nominal_thrust_passes_through_the_registry_motor_lag():
     assert lag == pytest.approx(0.057) and none == 0.0
     assert unlagged == pytest.approx(float(np.sqrt(np.mean((true - cmd) ** 2))), rel=0.05)
     assert lagged < 0.05 * unlagged
+
+
+def _battery_flight(vbat_v, k0, k_per_v, seed=0):
+    """Hover with a thrust factor that depends on the battery voltage: m a = T (1 + k0 + k_v (V - 3.65 V)),
+    plus 1 mN of white force noise (the residual's noise floor of a real log, ~0.1 g)."""
+    rng = np.random.default_rng(seed)
+    n = vbat_v.size
+    t = np.arange(n) * 0.01
+    m = 0.03
+    thrust = m * 9.81 * (1 + 0.05 * np.sin(2 * np.pi * 1.3 * t))
+    acc = np.zeros((n, 3))
+    acc[:, 2] = (thrust * (1 + k0 + k_per_v * (vbat_v - 3.65)) + rng.normal(0, 1e-3, n)) / m
+    return FlightData("cf9", t, np.tile([0.0, 0.0, 0.5], (n, 1)), np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)), np.zeros((n, 3)),
+                      m, thrust_n=thrust, acceleration_mps2=acc, vbat_v=vbat_v, source="sim")
+
+
+def test_transfer_leaves_out_the_terms_a_flight_determines_only_together():
+    """Within one flight the battery voltage falls with the flight time: the thrust factor's voltage and time
+    terms then trade off (each undetermined, together determined) and another flight, whose voltage follows
+    another path, is not predicted by their split: both are left out and the constant factor is refit alone
+    (truth: the least-squares factor of the residual along body z, by hand). Where the voltage varies on its
+    own (a load ripple), its term is determined and carries over unchanged; a small bias component on its own
+    axis is undetermined only by its size, not traded off, and carries over too."""
+    from lingp_mpc_ros.gap.effects import ThrustScale
+    from lingp_mpc_ros.gap.transfer import traded_off_gains, transferable
+
+    params = load_gap_params()
+    t = np.arange(6000) * 0.01
+    rng = np.random.default_rng(1)
+    draining = build_gap_data([_battery_flight(3.75 - 0.2 * t / 60 + rng.normal(0, 1e-3, t.size), -0.01, 0.1)])
+    fit = ThrustScale().fit(draining, draining.residual_n, draining.train)
+    assert fit.gain_z() >= params.min_effect_z, "test premise: the effect is selected as a whole"
+    assert traded_off_gains(fit, draining, params.min_effect_z, params.transfer_max_inflation).tolist() == \
+        [False, True, True]
+    (carried,) = transferable([fit], draining, params)
+    rows = draining.train
+    k0 = np.sum(draining.thrust_n[rows] * draining.residual_n[rows, 2]) / np.sum(draining.thrust_n[rows] ** 2)
+    assert carried.params()["k_per_v"] == carried.params()["k_per_s"] == 0.0
+    assert carried.params()["k0"] == pytest.approx(k0, rel=1e-9)
+    ripple = build_gap_data([_battery_flight(3.65 + 0.05 * np.sin(2 * np.pi * 0.37 * t), -0.01, 0.1)])
+    fit = ThrustScale().fit(ripple, ripple.residual_n, ripple.train)
+    assert fit.params()["k_per_v"] == pytest.approx(0.1, rel=0.1)
+    assert transferable([fit], ripple, params)[0] is fit
+    flight = _hover_flight(bias_n=(1e-5, 0.0, 0.003))
+    noisy = flight.acceleration_mps2 + np.random.default_rng(2).normal(0, 1e-3, (len(flight), 3)) / flight.mass_kg
+    hover = build_gap_data([dataclasses.replace(flight, acceleration_mps2=noisy)])
+    bias = ConstantBias().fit(hover, hover.residual_n, hover.train)
+    assert abs(bias.gains[0]) / bias.gain_std[0] < params.min_effect_z, "test premise: b_x is undetermined"
+    assert not traded_off_gains(bias, hover, params.min_effect_z, params.transfer_max_inflation).any()
+    assert transferable([bias], hover, params)[0] is bias
