@@ -115,9 +115,20 @@ class GapData:
 
     def segment_slices(self) -> list[slice]:
         """Contiguous row ranges of each segment (rows are stored segment by segment)."""
+        return list(self._segments[0])
+
+    def segment_median_dt_s(self) -> np.ndarray:
+        """Median sample step (s) of each segment, in the order of :meth:`segment_slices`."""
+        return self._segments[1]
+
+    @functools.cached_property
+    def _segments(self) -> tuple:
+        # the filters of every candidate fit walk the segments: found once per set of rows (the fields are
+        # not reassigned: take() and with_test() build new instances)
         edges = np.flatnonzero(np.diff(self.segment) != 0) + 1
         bounds = np.concatenate([[0], edges, [len(self)]])
-        return [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
+        slices = tuple(slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:]))
+        return slices, np.array([float(np.median(self.dt_s[sl])) for sl in slices])
 
     @property
     def row_type(self) -> np.ndarray:

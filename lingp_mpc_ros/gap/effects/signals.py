@@ -16,11 +16,11 @@ def lowpass(data: GapData, values: np.ndarray, time_constant_s: float) -> np.nda
     out = np.array(values, dtype=float, copy=True)
     if time_constant_s <= 0:
         return out
-    for seg in data.segment_slices():
+    for seg, dt_s in zip(data.segment_slices(), data.segment_median_dt_s()):
         x = out[seg]
         if x.size < 2:
             continue
-        alpha = float(np.exp(-np.median(data.dt_s[seg]) / time_constant_s))
+        alpha = float(np.exp(-dt_s / time_constant_s))
         # y[k] = alpha y[k-1] + (1 - alpha) x[k-1], y[0] = x[0]: in lfilter's transposed form
         # y[0] is the initial state itself, so the state that starts at rest is x[0].
         y, _ = lfilter([0.0, 1.0 - alpha], [1.0, -alpha], x, zi=[x[0]])
@@ -43,9 +43,9 @@ def moving_average(data: GapData, values: np.ndarray, window_s: float) -> np.nda
     """Centred moving average of ``values`` (N,) or (N, C) per segment over ``window_s`` seconds."""
     v = np.asarray(values, dtype=float)
     out = np.empty_like(v)
-    for seg in data.segment_slices():
+    for seg, dt_s in zip(data.segment_slices(), data.segment_median_dt_s()):
         x = v[seg]
-        n = max(1, int(round(window_s / max(float(np.median(data.dt_s[seg])), 1e-6))))
+        n = max(1, int(round(window_s / max(float(dt_s), 1e-6))))
         n = min(n | 1, x.shape[0] if x.shape[0] % 2 else max(x.shape[0] - 1, 1))
         kernel = np.ones(n) / n
         pad = n // 2
