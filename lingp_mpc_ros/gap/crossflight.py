@@ -31,8 +31,9 @@ def cross_flight_validation(real_dir: Path, params: Optional[GapParams] = None) 
         a, b = real_dir / fit_on, real_dir / eval_on
         if not (a.exists() and b.exists()):
             continue
-        source = build_gap_data(load_flight(a), params)
-        diag = diagnose(load_flight(a), params, data=source)
+        flights = load_flight(a)
+        source = build_gap_data(flights, params)
+        diag = diagnose(flights, params, data=source)
         out.append({"fit_on": fit_on, "eval_on": eval_on, "effects": [f.name for f in diag.fitted],
                     **carry_over(diag.fitted, source, build_gap_data(load_flight(b), params), params)})
     return out

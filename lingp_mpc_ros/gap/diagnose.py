@@ -14,7 +14,7 @@ carry much of the residual's variance and still barely move the drone, while a b
 added to the nominal model, cuts the held-out open-loop position error over the controller's
 horizon (``consequence_horizon_s``); effects are ranked by it. With a simulator re-run the first-ranked
 effect is also flown alone, which confirms it in closed loop (the others' re-runs could not change the
-ranking, and each costs a simulated flight). The error is taken at a high quantile (``consequence_quantile``) over
+ranking, and each costs one more copy of the swarm in the re-run's simulation). The error is taken at a high quantile (``consequence_quantile``) over
 the start rows, not as a mean: a pass under another drone or a dip to the ground lasts a few
 percent of a flight and is what throws the drone off its path; a mean dilutes it. The
 force-variance share stays in the report as a second column.
@@ -252,7 +252,7 @@ def diagnose(flights: Sequence[FlightData], params: Optional[GapParams] = None,
     ranking = tuple(sorted(ranked, key=lambda r: -np.nan_to_num(r.openloop_gain_cm, nan=-np.inf)))
     if tracking is not None:
         # The re-run confirms the effect named as the cause in closed loop. The others' re-runs could not
-        # change the ranking (the open-loop error ranks) and would cost one simulated flight each.
+        # change the ranking (the open-loop error ranks) and would cost one more copy of the swarm each.
         top = [f for f in fitted_report if ranking and f.name == ranking[0].effect]
         none_m, all_m, top_m = tracking([[], fitted_report, top])
         before["tracking_rms_cm"], after["tracking_rms_cm"] = none_m * 100.0, all_m * 100.0

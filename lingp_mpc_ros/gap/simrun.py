@@ -153,7 +153,9 @@ class TrackingRerun:
     Parameters
     ----------
     config
-        A ``sim_bridge`` SimConfig of the nominal simulation (its drones in the order of ``references``).
+        A ``sim_bridge`` SimConfig of the nominal simulation (its drones in the order of ``references``),
+        with the simulator's effects and noise off (``sim_bridge.config.all_effects_off``, as the CLI's):
+        the copies then fly what separate runs would.
     flights_positions
         Drone name -> (t_s (M,), position_m (M, 3)) of the logged flight (flight clock).
     references
