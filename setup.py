@@ -53,7 +53,7 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(include=[PACKAGE, f"{PACKAGE}.*", "sim_bridge", "sim_bridge.*"]),
-    package_data={"sim_bridge": ["assets/*"], "lingp_mpc_ros.onchip": ["c/*.c", "c/*.h", "c/target/*", "data/*.npz"]},
+    package_data={"sim_bridge": ["assets/*", "c/*.c"], "lingp_mpc_ros.onchip": ["c/*.c", "c/*.h", "c/target/*", "data/*.npz"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),

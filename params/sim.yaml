@@ -6,6 +6,8 @@
   ros__parameters:
     ground_plane: true
     on_unknown_drone: raise        # raise | report (report: listed in StepResult.unknown_drones)
+    physics_kernel: auto           # auto | c | numpy: effects compiled (sim_bridge/c) or in numpy (the
+                                   # reference; auto = c if the host has `cc`, or $LINGP_SIM_KERNEL)
 
     # Each drone is a vehicle type of params/vehicles.yaml (`model:`) and may override single
     # keys of it (mass_kg, kf_n_per_radps2, ...).

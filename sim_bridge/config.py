@@ -306,6 +306,7 @@ class SimConfig:
     control_rate_hz: float = 100.0
     ground_plane: bool = True
     on_unknown_drone: str = "raise"
+    physics_kernel: str = "auto"
     effects: EffectsParams = field(default_factory=EffectsParams)
     mocap: MocapParams = field(default_factory=MocapParams)
     onboard_estimate: EstimateParams = field(default_factory=EstimateParams)
@@ -350,6 +351,8 @@ class SimConfig:
                      spec.start_position_m, "three values (m)")
         _require(self.on_unknown_drone in ("raise", "report"), where, "on_unknown_drone", self.on_unknown_drone,
                  "'raise' or 'report'")
+        _require(self.physics_kernel in ("auto", "c", "numpy"), where, "physics_kernel", self.physics_kernel,
+                 "'auto', 'c' or 'numpy' (sim_bridge/kernel.py)")
         dw = self.effects.downwash
         _require(dw.preset in ("paper", "realistic"), "effects.downwash", "preset", dw.preset,
                  "'paper' or 'realistic'")

@@ -123,6 +123,21 @@ class DownwashModel:
         # a dozen numpy calls whatever N is (measured: 3 vs 32 us at 2 drones, even at 5-6).
         self._by_pair = not self._paper and mass.size <= SCALAR_PAIRS_MAX_DRONES
 
+    @property
+    def gain_ij(self) -> np.ndarray:
+        """(N, N) realistic-preset gains s_ij, receiver i (row) under source j (column)."""
+        return self._gain_ij
+
+    @property
+    def prop_radius_m(self) -> np.ndarray:
+        """(N,) propeller radius of each drone (m), the paper preset's source term."""
+        return self._prop_radius_j[0]
+
+    @property
+    def by_pair(self) -> bool:
+        """Whether the realistic preset is summed one unordered pair at a time (few drones)."""
+        return self._by_pair
+
     def pair_forces_z_n(self, positions_m: np.ndarray) -> np.ndarray:
         """f_z (N) on drone i from drone j, shape (N, N); diagonal is 0."""
         p = np.asarray(positions_m, dtype=float)

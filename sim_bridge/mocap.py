@@ -67,8 +67,17 @@ class MocapStream:
         self._noise = NormalBlocks(rng, (len(self.names), 7), rotvec_std_rad=self.params.angle_std_rad,
                                    rotvec_columns=slice(3, 6))
 
-    def on_physics_step(self, step: int, position_m: np.ndarray, quaternion_xyzw: np.ndarray) -> list[MocapSample]:
-        """Measure at step ``step`` if due and return the samples whose arrival is this step."""
+    def measures_at(self, step: int) -> bool:
+        """Whether :meth:`on_physics_step` measures at physics step ``step`` (and so needs the pose)."""
+        return self.params.enabled and step % self.period_steps == 0
+
+    def on_physics_step(self, step: int, position_m: np.ndarray | None,
+                        quaternion_xyzw: np.ndarray | None) -> list[MocapSample]:
+        """Measure at step ``step`` if due and return the samples whose arrival is this step.
+
+        The pose (N, 3) positions and (N, 4) quaternions may be None at steps where
+        :meth:`measures_at` is False.
+        """
         if not self.params.enabled:
             return []
         if step % self.period_steps == 0:

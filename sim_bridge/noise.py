@@ -37,18 +37,29 @@ class NormalBlocks:
         self._std = float(rotvec_std_rad)
         self._cols = rotvec_columns
         self._k = self._block
-        self._draws = np.empty((0,) + self._shape)
-        self._rotations = None
+        #: The current block of samples, (block,) + shape, and of their matrices, (block,) + shape[:-1] + (4, 4), or None.
+        self.draws = np.empty((0,) + self._shape)
+        self.rotations = None
 
     def next(self) -> tuple[np.ndarray, np.ndarray | None]:
         """One sample (view, do not write into it) and its left-multiplication matrices (or None)."""
+        k = self.next_row()
+        return self.draws[k], (None if self.rotations is None else self.rotations[k])
+
+    def next_row(self) -> int:
+        """Advance as :meth:`next` does and return the sample's row in :attr:`draws` and :attr:`rotations`.
+
+        For the compiled simulator kernel, which reads the sample in place (the block arrays
+        are replaced, never written into, when a new block is drawn).
+        """
         if self._k >= self._block:
-            self._draws = self._rng.standard_normal((self._block,) + self._shape)
+            self.draws = self._rng.standard_normal((self._block,) + self._shape)
             if self._std > 0:
-                dq = small_rotvec_to_quaternion(self._std * self._draws[..., self._cols])
+                dq = small_rotvec_to_quaternion(self._std * self.draws[..., self._cols])
                 # Column c of L is dq * e_c: the Hamilton product written once, in lingp_mpc_ros.rotation.
-                self._rotations = np.swapaxes(quaternion_multiply(dq[..., None, :], np.eye(4)), -1, -2)
+                self.rotations = np.ascontiguousarray(
+                    np.swapaxes(quaternion_multiply(dq[..., None, :], np.eye(4)), -1, -2))
             self._k = 0
         k = self._k
         self._k += 1
-        return self._draws[k], (None if self._rotations is None else self._rotations[k])
+        return k

@@ -22,6 +22,7 @@ same commands give bit-identical trajectories.
 
 from __future__ import annotations
 
+import ctypes
 import math
 from dataclasses import dataclass, field
 from typing import Callable, Mapping, NamedTuple, Optional
@@ -36,6 +37,7 @@ from sim_bridge.downwash import DownwashModel
 from sim_bridge.effects import thrust_factor
 from sim_bridge.errors import SimBridgeError
 from sim_bridge.failsafe import CUT, HOLD, IDLE, LANDING, Failsafe
+from sim_bridge.kernel import EffectsKernel, kernel_library
 from sim_bridge.mocap import MocapSample, MocapStream
 from sim_bridge.onboard_pid import OnboardPid
 from sim_bridge.onboard_tracking import OnboardTracking
@@ -171,7 +173,26 @@ class SwarmSim:
         # Read every control period: plain attributes (the config's are properties).
         self._steps_per_control = config.steps_per_control
         self._thrust_scale_params = config.effects.thrust_scale
+        e = config.onboard_estimate
+        self._est_noisy = bool(e.position_std_m or e.velocity_std_mps or e.attitude_std_rad or e.rate_std_radps)
+        self._kernel = self._make_kernel(config)
         self.reset()
+
+    def _make_kernel(self, config: SimConfig) -> Optional[EffectsKernel]:
+        """The compiled effects kernel, or None for the numpy path (``physics_kernel``, sim_bridge/kernel.py)."""
+        lib = kernel_library(config.physics_kernel)
+        if lib is None:
+            return None
+        e = config.onboard_estimate
+        self._est_std = (ctypes.c_double * 3)(e.position_std_m, e.velocity_std_mps, e.rate_std_radps)
+        return EffectsKernel(lib, self._n, config.steps_per_control, self._thrust_geometry, self._mix[:, 3, 4:],
+                             self._ge_coeff, self._ge_h_min if self._ge_on else None, self._rotor_pos_t,
+                             self._drag_matrix[0], self._drag_on or bool(self._frame_drag), self._lag_decay[:, :, 0])
+
+    @property
+    def physics_kernel(self) -> str:
+        """Which effects path runs: ``c`` (the compiled kernel) or ``numpy``."""
+        return "numpy" if self._kernel is None else "c"
 
     # ------------------------------------------------------------------ lifecycle
     def close(self) -> None:
@@ -265,6 +286,8 @@ class SwarmSim:
         self._downwash = (DownwashModel(eff.downwash, self._prop_radius, self._mass_true,
                                        [spec.vehicle_type for spec in cfg.drones]) if use_downwash else None)
         self._wind = np.asarray(eff.wind.velocity_mps, dtype=float) if eff.wind.enabled else np.zeros(3)
+        if self._kernel is not None:
+            self._kernel.set_world(self._downwash, self._wind, self._frame_drag)
 
         c = self._client
         pb.resetSimulation(physicsClientId=c)
@@ -310,14 +333,29 @@ class SwarmSim:
             tracker.reset()
         self._step_count = 0
         self._read_state()
-        self._pending_mocap = self._mocap.on_physics_step(0, self._pos, self._quat)
-        self._estimate = self._make_estimate(self.state())
-        return self.state()
+        self._pending_mocap = self._mocap.on_physics_step(0, *self._mocap_pose(0))
+        if self._kernel is None:
+            self._estimate = self._make_estimate(self.state())
+            return self.state()
+        truth, self._estimate, _ = self._kernel_results()
+        return truth
 
     # ------------------------------------------------------------------ state
     def _read_state(self) -> None:
         c = self._client
         flat: list = []
+        if self._kernel is not None:
+            # The kernel takes the raw state (it forms the rotation matrices itself); the positions
+            # stay as PyBullet's tuples, the point of application of the next step's force.
+            positions = []
+            for bid in self._body_ids:
+                p, q = pb.getBasePositionAndOrientation(bid, physicsClientId=c)
+                v, w = pb.getBaseVelocity(bid, physicsClientId=c)
+                flat += p + q + v + w
+                positions.append(p)
+            self._kernel.state[:] = flat
+            self._positions = positions
+            return
         for bid in self._body_ids:
             p, q = pb.getBasePositionAndOrientation(bid, physicsClientId=c)
             v, w = pb.getBaseVelocity(bid, physicsClientId=c)
@@ -359,9 +397,33 @@ class SwarmSim:
 
     def state(self) -> SwarmState:
         """True state now."""
+        if self._kernel is not None:
+            return self._kernel_results(estimate=False)[0]
         omega_body = (self._angvel_world[:, None, :] @ self._rot)[:, 0, :]
         # No copies needed: _read_state replaces these arrays, it never writes into them.
         return SwarmState(self.names, self.time_s, self._pos, self._quat, self._vel, omega_body)
+
+    def _mocap_pose(self, step: int) -> tuple[Optional[np.ndarray], Optional[np.ndarray]]:
+        """Positions (N, 3) and quaternions (N, 4) for the mocap if it measures at ``step`` (the kernel
+        path forms them only then), else (None, None) on the kernel path."""
+        if self._kernel is None:
+            return self._pos, self._quat
+        if not self._mocap.measures_at(step):
+            return None, None
+        raw = self._kernel.state_np.copy()
+        return raw[:, 0:3], raw[:, 3:7]
+
+    def _kernel_results(self, estimate: bool = True) -> tuple[SwarmState, SwarmState, np.ndarray]:
+        """Kernel path: (truth, onboard estimate (draws the estimate noise), interaction force (N, 3) of
+        the period) from one kernel call; ``estimate=False`` draws nothing and returns the truth twice."""
+        noisy = estimate and self._est_noisy
+        table = self._kernel.end_period(self._est_noise if noisy else None, self._est_std)
+        if table is None:
+            raise SimBridgeError("physics state became non-finite; inputs are sanitized, so this is a simulator bug")
+        t, names = self.time_s, self.names
+        truth = SwarmState(names, t, table[:, 0:3], table[:, 3:7], table[:, 7:10], table[:, 10:13])
+        est = SwarmState(names, t, table[:, 13:16], table[:, 16:20], table[:, 20:23], table[:, 23:26]) if noisy else truth
+        return truth, est, table[:, 26:29]
 
     def _make_estimate(self, truth: SwarmState) -> SwarmState:
         e = self.config.onboard_estimate
@@ -417,21 +479,23 @@ class SwarmSim:
         self._w_cmd = np.sqrt(u_applied)
         if self._thrust_scale_params.enabled:
             self._kf_true = self._kf_nominal * thrust_factor(t, self._thrust_scale, self._thrust_scale_params)
-        self._update_slow_terms()
 
         mocap = list(self._pending_mocap)
         self._pending_mocap = []
-        interaction = 0.0
-        k = self._steps_per_control
-        for sub in range(k):
-            interaction = interaction + self._physics_step(sub)
-            mocap.extend(self._mocap.on_physics_step(self._step_count, self._pos, self._quat))
-
-        self._check_finite()
-        truth = self.state()
-        self._estimate = self._make_estimate(truth)
-        force = np.zeros((self._n, 3))
-        force[:, 2] = interaction / k
+        if self._kernel is not None:
+            truth, self._estimate, force = self._kernel_period(mocap)
+        else:
+            self._update_slow_terms()
+            interaction = 0.0
+            k = self._steps_per_control
+            for sub in range(k):
+                interaction = interaction + self._physics_step(sub)
+                mocap.extend(self._mocap.on_physics_step(self._step_count, self._pos, self._quat))
+            self._check_finite()
+            truth = self.state()
+            self._estimate = self._make_estimate(truth)
+            force = np.zeros((self._n, 3))
+            force[:, 2] = interaction / k
         return StepResult(
             t_s=truth.t_s, states=truth, estimates=self._estimate, mocap=tuple(mocap),
             interaction_force_n=force, rotor_speed_radps=self._w, applied_command_radps2=u_applied,
@@ -533,6 +597,32 @@ class SwarmSim:
         self._step_count += 1
         self._read_state()
         return fz
+
+    def _kernel_period(self, mocap: list) -> tuple[SwarmState, SwarmState, np.ndarray]:
+        """The control period's physics steps on the kernel path; appends the mocap samples delivered.
+
+        Per step one kernel call gives every drone's world force and torque as lists, which go
+        to PyBullet as they are; the state PyBullet reports goes to the kernel the same way.
+        """
+        kernel, c, ids, hooks = self._kernel, self._client, self._body_ids, self._hooks
+        kernel.begin_period(self._w, self._w_cmd, self._kf_true)
+        for sub in range(self._steps_per_control):
+            ft = kernel.forces(sub)
+            if hooks:
+                kernel.force_torque_np[:, :3] += self._external_forces()
+                ft = kernel.force_torque_np.ravel().tolist()
+            positions = self._positions
+            for i, bid in enumerate(ids):
+                o = 6 * i
+                pb.applyExternalForce(bid, -1, ft[o:o + 3], positions[i], pb.WORLD_FRAME, physicsClientId=c)
+                pb.applyExternalTorque(bid, -1, ft[o + 3:o + 6], pb.WORLD_FRAME, physicsClientId=c)
+            pb.stepSimulation(physicsClientId=c)
+            self._step_count += 1
+            self._read_state()
+            step = self._step_count
+            mocap.extend(self._mocap.on_physics_step(step, *self._mocap_pose(step)))
+        self._w = kernel.w_sub[-1].copy()
+        return self._kernel_results()
 
     def _external_forces(self) -> np.ndarray:
         state = self.state()

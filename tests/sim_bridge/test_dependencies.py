@@ -10,8 +10,10 @@ from pathlib import Path
 
 import sim_bridge
 
+# cbuild: the generic "compile one C file with cc into a hash-keyed cache" helper, which the
+# compiled effects kernel (sim_bridge/kernel.py) shares with nothing of the controller side.
 ALLOWED = {"lingp_mpc_ros.params", "lingp_mpc_ros.errors", "lingp_mpc_ros.rotation", "lingp_mpc_ros.timing",
-           "lingp_mpc_ros.vehicles"}
+           "lingp_mpc_ros.vehicles", "lingp_mpc_ros.cbuild"}
 
 
 def test_sim_bridge_imports_only_generic_helpers():

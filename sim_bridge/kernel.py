@@ -1,0 +1,209 @@
+"""The compiled effects kernel (``sim_bridge/c/swarm_kernel.c``): loading, the switch, the call path.
+
+:class:`sim_bridge.swarm_sim.SwarmSim` computes the per-physics-step effects (motor lag,
+thrust and yaw torque per rotor, ground effect, rotor and frame drag, wind, downwash over all
+pairs, the rotation to the world frame) and, per control period, the true body rates and the
+onboard estimate either in numpy (the reference) or with this kernel. The two agree to
+rounding (tests/sim_bridge/test_kernel.py); the kernel exists because at a few drones the
+numpy path's cost is per-call overhead, not arithmetic.
+
+Which path runs: ``physics_kernel`` in params/sim.yaml, ``auto`` (the kernel if the host has
+a ``cc``, else numpy), ``c`` (the kernel, an error without a compiler) or ``numpy``; with
+``auto`` the environment variable ``LINGP_SIM_KERNEL`` (``c`` or ``numpy``) decides, so that
+a whole command (``lingp fly``, ``lingp gap diagnose``) can run on either path. Random numbers
+stay numpy's: the kernel reads the samples numpy drew, in place.
+
+The library is built once per source hash into the cache of :mod:`lingp_mpc_ros.cbuild` and
+loaded once per process.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import logging
+import os
+from pathlib import Path
+
+import numpy as np
+
+from lingp_mpc_ros.cbuild import BuildError, cached_shared_library, find_compiler
+
+from sim_bridge.errors import SimConfigError
+
+SOURCE = Path(__file__).with_name("c") / "swarm_kernel.c"
+#: C99 as written; no FMA contraction, so that the kernel rounds like numpy on every architecture.
+CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-ffp-contract=off")
+KERNEL_CHOICES = ("auto", "c", "numpy")
+ENV_SWITCH = "LINGP_SIM_KERNEL"
+STATE_COLS = 13
+"""Columns of the kernel's state buffer: position (3), quaternion (4), velocity (3), angular velocity (3, world)."""
+TABLE_COLS = 29
+"""Columns of the end-of-period table: truth and estimate (13 each: p, q, v, body rates), interaction force (3)."""
+DOWNWASH_CODES = {None: 0, "realistic": 1, "paper": 2}
+
+_log = logging.getLogger(__name__)
+
+
+class _Context(ctypes.Structure):
+    """Mirror of ``simk_context`` in swarm_kernel.c (field order and types must match)."""
+
+    _fields_ = [(name, ctypes.c_int) for name in
+                ("n", "n_sub", "ground_effect", "drag", "downwash", "downwash_by_pair")] + [
+        ("ge_h_min_m", ctypes.c_double), ("frame_drag_n_per_mps", ctypes.c_double),
+        ("wind_mps", ctypes.c_double * 3), ("dw", ctypes.c_double * 6)] + [
+        (name, ctypes.c_void_p) for name in
+        ("thrust_geometry", "yaw_row", "ge_coeff", "rotor_pos_t", "drag_coeff", "lag_decay", "gain_ij",
+         "prop_radius_m", "kf", "w0", "w_cmd", "mix", "ge_upright", "w_sub", "state", "force_torque", "fz_sum",
+         "table")]
+
+
+@functools.cache
+def _library() -> ctypes.CDLL:
+    lib = ctypes.CDLL(str(cached_shared_library(SOURCE, CFLAGS)))
+    lib.simk_begin_period.restype = None
+    lib.simk_forces.restype = None
+    lib.simk_end_period.restype = ctypes.c_int
+    return lib
+
+
+def kernel_library(choice: str) -> ctypes.CDLL | None:
+    """The loaded kernel for the ``physics_kernel`` value ``choice`` (validated by the config), or None for numpy.
+
+    ``auto`` without a compiler (or when the build fails) falls back to numpy and says so in
+    one log line per process; ``c`` raises instead.
+    """
+    if choice == "auto":
+        env = os.environ.get(ENV_SWITCH, "auto")
+        if env not in KERNEL_CHOICES:
+            raise SimConfigError(f"environment: {ENV_SWITCH} = {env!r}; expected one of {list(KERNEL_CHOICES)}")
+        choice = env
+    if choice == "numpy":
+        return None
+    if choice == "auto" and find_compiler() is None:
+        _note_fallback("no C compiler (`cc`) on PATH")
+        return None
+    try:
+        return _library()
+    except (BuildError, OSError) as exc:
+        if choice == "c":
+            raise SimConfigError(f"sim config: physics_kernel = 'c' but the kernel is unavailable: {exc}") from exc
+        _note_fallback(str(exc).splitlines()[0])
+        return None
+
+
+@functools.cache
+def _note_fallback(reason: str) -> None:
+    _log.warning("sim_bridge: %s; the simulator runs its numpy effects path (slower, same results)", reason)
+
+
+def _pointer(array: np.ndarray) -> int:
+    return array.ctypes.data
+
+
+class EffectsKernel:
+    """One simulator's kernel context: parameter arrays, period buffers and outputs, all owned here.
+
+    Parameters
+    ----------
+    lib
+        The loaded library (:func:`kernel_library`).
+    n, n_sub
+        Drones; physics steps per control period.
+    thrust_geometry
+        (n, 4, 4) [F_z, tau_x, tau_y, tau_z] per newton of each rotor's thrust.
+    yaw_row
+        (n, 4) yaw torque (N m) per (rad/s)^2 of each rotor.
+    ge_coeff
+        (n,) ground-effect C (r_prop / 4)^2 (m^2); ``ge_h_min_m`` the height floor (m), None: off.
+    rotor_pos_t
+        (n, 3, 4) rotor positions (m, body), one column per rotor.
+    drag_coeff
+        (3,) -c_xy, -c_xy, -c_z (zeros with rotor drag off); ``drag_on``: rotor or frame drag acts.
+    lag_decay
+        (n_sub, n) exp(-k dt / tau) for k = 1..n_sub.
+    """
+
+    def __init__(self, lib: ctypes.CDLL, n: int, n_sub: int, thrust_geometry: np.ndarray, yaw_row: np.ndarray,
+                 ge_coeff: np.ndarray, ge_h_min_m: float | None, rotor_pos_t: np.ndarray, drag_coeff: np.ndarray,
+                 drag_on: bool, lag_decay: np.ndarray) -> None:
+        self._lib = lib
+        f8 = np.float64
+        self._arrays = {
+            "thrust_geometry": np.ascontiguousarray(thrust_geometry, f8), "yaw_row": np.ascontiguousarray(yaw_row, f8),
+            "ge_coeff": np.ascontiguousarray(ge_coeff, f8).reshape(n), "rotor_pos_t": np.ascontiguousarray(rotor_pos_t, f8),
+            "drag_coeff": np.ascontiguousarray(drag_coeff, f8).reshape(3),
+            "lag_decay": np.ascontiguousarray(lag_decay, f8).reshape(n_sub, n),
+            "gain_ij": np.zeros((n, n)), "prop_radius_m": np.zeros(n), "kf": np.zeros(n), "w0": np.zeros((n, 4)),
+            "w_cmd": np.zeros((n, 4)), "mix": np.zeros((n, 4, 4)), "ge_upright": np.zeros(n),
+            "w_sub": np.zeros((n_sub, n, 4)), "force_torque": np.zeros((n, 6)), "fz_sum": np.zeros(n),
+            "table": np.zeros((n, TABLE_COLS))}
+        #: The state PyBullet reports, written by the simulator after every physics step
+        #: (``state[:] = flat list``: a ctypes array takes a list faster than numpy does).
+        self.state = (ctypes.c_double * (n * STATE_COLS))()
+        self.state_np = np.frombuffer(self.state, dtype=f8).reshape(n, STATE_COLS)
+        ctx = _Context(n=n, n_sub=n_sub, ground_effect=int(ge_h_min_m is not None), drag=int(drag_on),
+                       ge_h_min_m=0.0 if ge_h_min_m is None else float(ge_h_min_m))
+        for name, array in self._arrays.items():
+            setattr(ctx, name, _pointer(array))
+        ctx.state = ctypes.addressof(self.state)
+        self._ctx = ctx
+        self._ref = ctypes.byref(ctx)
+        a = self._arrays
+        self._kf, self._w0, self._w_cmd, self.w_sub = a["kf"], a["w0"], a["w_cmd"], a["w_sub"]
+        self._table = a["table"]
+        # The force/torque output as a ctypes array: slicing it gives the lists PyBullet takes.
+        self._ft = (ctypes.c_double * (n * 6)).from_buffer(a["force_torque"])
+        self.force_torque_np = a["force_torque"]
+        self._noise_block = None
+        self._noise_base = 0
+        self._rot_base = 0
+
+    def set_world(self, downwash, wind_mps: np.ndarray, frame_drag_n_per_mps: float) -> None:
+        """Per reset: the downwash model (:class:`sim_bridge.downwash.DownwashModel` or None) and the wind."""
+        ctx = self._ctx
+        ctx.wind_mps[:] = [float(v) for v in wind_mps]
+        ctx.frame_drag_n_per_mps = float(frame_drag_n_per_mps)
+        if downwash is None:
+            ctx.downwash = 0
+            return
+        p = downwash.params
+        ctx.downwash = DOWNWASH_CODES[p.preset]
+        ctx.downwash_by_pair = int(downwash.by_pair)
+        if p.preset == "paper":
+            q = p.paper
+            ctx.dw[:] = [q.coeff_1, q.coeff_2_per_m, q.coeff_3_m, q.beta_min_m, q.dz_min_m, q.max_lateral_m]
+            self._arrays["prop_radius_m"][:] = downwash.prop_radius_m
+        else:
+            q = p.realistic
+            ctx.dw[:] = [q.amplitude_n, q.rise_m, q.decay_m, q.width_0_m, q.width_slope, 0.0]
+            self._arrays["gain_ij"][:] = downwash.gain_ij
+
+    def begin_period(self, w0: np.ndarray, w_cmd: np.ndarray, kf: np.ndarray) -> None:
+        """Rotor speeds now and commanded (n, 4) (rad/s) and this period's kf (n,): mixer, lag, gates."""
+        self._w0[...] = w0
+        self._w_cmd[...] = w_cmd
+        self._kf[...] = kf
+        self._lib.simk_begin_period(self._ref)
+
+    def forces(self, k: int) -> list:
+        """Physics step ``k`` of the period: the flat list [F (3, N), tau (3, N m)] per drone, world frame."""
+        self._lib.simk_forces(self._ref, k)
+        return self._ft[:]
+
+    def end_period(self, noise=None, std=None) -> np.ndarray | None:
+        """(n, 29) table [truth p q v omega_body | estimate | interaction force] (a fresh array), or None if
+        the state is not finite. ``noise``: the :class:`sim_bridge.noise.NormalBlocks` of the estimate
+        (None: no estimate noise); ``std``: (3,) position, velocity and rate standard deviations."""
+        if noise is None:
+            code = self._lib.simk_end_period(self._ref, None, None, None)
+        else:
+            k = noise.next_row()
+            if noise.draws is not self._noise_block:
+                self._noise_block = noise.draws
+                self._noise_base = noise.draws.ctypes.data
+                self._rot_base = 0 if noise.rotations is None else noise.rotations.ctypes.data
+            z = ctypes.c_void_p(self._noise_base + k * noise.draws.strides[0])
+            rot = None if not self._rot_base else ctypes.c_void_p(self._rot_base + k * noise.rotations.strides[0])
+            code = self._lib.simk_end_period(self._ref, z, rot, std)
+        return None if code else self._table.copy()
