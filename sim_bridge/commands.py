@@ -143,8 +143,8 @@ class CommandSanitizer:
             return None
         if u.shape != (len(self.names), 4):
             return None
-        # NaN fails both comparisons.
-        if (u >= self._u_min_col).all() and (u <= self._u_max_col).all():
+        # NaN fails both comparisons. One ufunc reduction (ndarray.all goes through a Python wrapper).
+        if np.logical_and.reduce(((u >= self._u_min_col) & (u <= self._u_max_col)), axis=None):
             return u
         return None
 

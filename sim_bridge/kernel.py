@@ -38,8 +38,9 @@ KERNEL_CHOICES = ("auto", "c", "numpy")
 ENV_SWITCH = "LINGP_SIM_KERNEL"
 STATE_COLS = 13
 """Columns of the kernel's state buffer: position (3), quaternion (4), velocity (3), angular velocity (3, world)."""
-TABLE_COLS = 29
-"""Columns of the end-of-period table: truth and estimate (13 each: p, q, v, body rates), interaction force (3)."""
+TABLE_COLS = 33
+"""Columns of the end-of-period table: truth and estimate (13 each: p, q, v, body rates), interaction force (3),
+rotor speeds (4)."""
 DOWNWASH_CODES = {None: 0, "realistic": 1, "paper": 2}
 
 _log = logging.getLogger(__name__)
@@ -54,7 +55,7 @@ class _Context(ctypes.Structure):
         ("wind_mps", ctypes.c_double * 3), ("dw", ctypes.c_double * 6)] + [
         (name, ctypes.c_void_p) for name in
         ("thrust_geometry", "yaw_row", "ge_coeff", "rotor_pos_t", "drag_coeff", "lag_decay", "gain_ij",
-         "prop_radius_m", "kf", "w0", "w_cmd", "mix", "ge_upright", "w_sub", "state", "force_torque", "fz_sum",
+         "prop_radius_m", "kf", "u_cmd", "w0", "mix", "ge_upright", "w_sub", "state", "force_torque", "fz_sum",
          "table")]
 
 
@@ -64,6 +65,9 @@ def _library() -> ctypes.CDLL:
     lib.simk_begin_period.restype = None
     lib.simk_forces.restype = None
     lib.simk_end_period.restype = ctypes.c_int
+    lib.simk_mocap.restype = None
+    lib.simk_mocap.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_double, ctypes.c_double,
+                               ctypes.c_void_p]
     return lib
 
 
@@ -134,10 +138,10 @@ class EffectsKernel:
             "ge_coeff": np.ascontiguousarray(ge_coeff, f8).reshape(n), "rotor_pos_t": np.ascontiguousarray(rotor_pos_t, f8),
             "drag_coeff": np.ascontiguousarray(drag_coeff, f8).reshape(3),
             "lag_decay": np.ascontiguousarray(lag_decay, f8).reshape(n_sub, n),
-            "gain_ij": np.zeros((n, n)), "prop_radius_m": np.zeros(n), "kf": np.zeros(n), "w0": np.zeros((n, 4)),
-            "w_cmd": np.zeros((n, 4)), "mix": np.zeros((n, 4, 4)), "ge_upright": np.zeros(n),
+            "gain_ij": np.zeros((n, n)), "prop_radius_m": np.zeros(n), "kf": np.zeros(n), "u_cmd": np.zeros((n, 4)),
+            "w0": np.zeros((n, 4)), "mix": np.zeros((n, 4, 4)), "ge_upright": np.zeros(n),
             "w_sub": np.zeros((n_sub, n, 4)), "force_torque": np.zeros((n, 6)), "fz_sum": np.zeros(n),
-            "table": np.zeros((n, TABLE_COLS))}
+            "table": np.zeros((n, TABLE_COLS)), "mocap": np.zeros((n, 8))}
         #: The state PyBullet reports, written by the simulator after every physics step
         #: (``state[:] = flat list``: a ctypes array takes a list faster than numpy does).
         self.state = (ctypes.c_double * (n * STATE_COLS))()
@@ -150,14 +154,14 @@ class EffectsKernel:
         self._ctx = ctx
         self._ref = ctypes.byref(ctx)
         a = self._arrays
-        self._kf, self._w0, self._w_cmd, self.w_sub = a["kf"], a["w0"], a["w_cmd"], a["w_sub"]
+        self._kf, self._w0, self._u_cmd = a["kf"], a["w0"], a["u_cmd"]
         self._table = a["table"]
         # The force/torque output as a ctypes array: slicing it gives the lists PyBullet takes.
         self._ft = (ctypes.c_double * (n * 6)).from_buffer(a["force_torque"])
         self.force_torque_np = a["force_torque"]
-        self._noise_block = None
-        self._noise_base = 0
-        self._rot_base = 0
+        self._mocap = a["mocap"]
+        self._mocap_ptr = _pointer(self._mocap)
+        self._rows = {}
 
     def set_world(self, downwash, wind_mps: np.ndarray, frame_drag_n_per_mps: float) -> None:
         """Per reset: the downwash model (:class:`sim_bridge.downwash.DownwashModel` or None) and the wind."""
@@ -179,11 +183,16 @@ class EffectsKernel:
             ctx.dw[:] = [q.amplitude_n, q.rise_m, q.decay_m, q.width_0_m, q.width_slope, 0.0]
             self._arrays["gain_ij"][:] = downwash.gain_ij
 
-    def begin_period(self, w0: np.ndarray, w_cmd: np.ndarray, kf: np.ndarray) -> None:
-        """Rotor speeds now and commanded (n, 4) (rad/s) and this period's kf (n,): mixer, lag, gates."""
-        self._w0[...] = w0
-        self._w_cmd[...] = w_cmd
-        self._kf[...] = kf
+    def set_rotor_speeds(self, w_radps: np.ndarray) -> None:
+        """Rotor speeds now (n, 4) (rad/s), at reset; afterwards the kernel carries them from period to period."""
+        self._w0[...] = w_radps
+
+    def begin_period(self, u_cmd: np.ndarray, kf: np.ndarray | None) -> None:
+        """Commanded squared rotor speeds (n, 4) ((rad/s)^2) and this period's kf (n,) (None: unchanged):
+        mixer, motor lag of every step, ground-effect gate."""
+        self._u_cmd[...] = u_cmd
+        if kf is not None:
+            self._kf[...] = kf
         self._lib.simk_begin_period(self._ref)
 
     def forces(self, k: int) -> list:
@@ -192,18 +201,33 @@ class EffectsKernel:
         return self._ft[:]
 
     def end_period(self, noise=None, std=None) -> np.ndarray | None:
-        """(n, 29) table [truth p q v omega_body | estimate | interaction force] (a fresh array), or None if
+        """(n, 33) table [truth p q v omega_body | estimate | interaction force | rotor speeds] (a fresh array), or None if
         the state is not finite. ``noise``: the :class:`sim_bridge.noise.NormalBlocks` of the estimate
         (None: no estimate noise); ``std``: (3,) position, velocity and rate standard deviations."""
         if noise is None:
             code = self._lib.simk_end_period(self._ref, None, None, None)
         else:
-            k = noise.next_row()
-            if noise.draws is not self._noise_block:
-                self._noise_block = noise.draws
-                self._noise_base = noise.draws.ctypes.data
-                self._rot_base = 0 if noise.rotations is None else noise.rotations.ctypes.data
-            z = ctypes.c_void_p(self._noise_base + k * noise.draws.strides[0])
-            rot = None if not self._rot_base else ctypes.c_void_p(self._rot_base + k * noise.rotations.strides[0])
-            code = self._lib.simk_end_period(self._ref, z, rot, std)
+            code = self._lib.simk_end_period(self._ref, *self._next_sample(noise), std)
         return None if code else self._table.copy()
+
+    def mocap(self, noise, position_std_m: float, drop_threshold: float) -> np.ndarray:
+        """(n, 8) fresh table [position, quaternion, kept] of a mocap measurement of the current state,
+        with the next sample of ``noise`` (the :class:`sim_bridge.noise.NormalBlocks` of the mocap)."""
+        z, rot = self._next_sample(noise)
+        self._lib.simk_mocap(self._ref, z, rot, position_std_m, drop_threshold, self._mocap_ptr)
+        return self._mocap.copy()
+
+    def _next_sample(self, noise) -> tuple[ctypes.c_void_p, ctypes.c_void_p | None]:
+        """Addresses of the next sample of ``noise`` and of its rotation matrices (None without)."""
+        k = noise.next_row()
+        block = noise.draws
+        cached = self._rows.get(id(noise))
+        if cached is None or cached[0] is not block:
+            # A new block (every 256 samples): its base addresses, once (array.ctypes is slow per call).
+            rotations = noise.rotations
+            cached = (block, block.ctypes.data, block.strides[0],
+                      None if rotations is None else rotations.ctypes.data,
+                      None if rotations is None else rotations.strides[0])
+            self._rows[id(noise)] = cached
+        _, base, stride, rot_base, rot_stride = cached
+        return ctypes.c_void_p(base + k * stride), (None if rot_base is None else ctypes.c_void_p(rot_base + k * rot_stride))

@@ -55,7 +55,13 @@ class MocapStream:
         self.latency_steps = int(round(params.latency_s * physics_rate_hz))
         self._drop_threshold = float(ndtri(params.dropout_prob)) if params.dropout_prob > 0 else -np.inf
         self._queue: deque = deque()
+        self._kernel = None
         self.reset(np.random.default_rng(0))
+
+    def use_kernel(self, kernel) -> None:
+        """Measure with the simulator's compiled kernel (:class:`sim_bridge.kernel.EffectsKernel`), which
+        reads the true pose itself: :meth:`on_physics_step` then ignores its pose arguments."""
+        self._kernel = kernel
 
     @property
     def latency_s(self) -> float:
@@ -67,16 +73,11 @@ class MocapStream:
         self._noise = NormalBlocks(rng, (len(self.names), 7), rotvec_std_rad=self.params.angle_std_rad,
                                    rotvec_columns=slice(3, 6))
 
-    def measures_at(self, step: int) -> bool:
-        """Whether :meth:`on_physics_step` measures at physics step ``step`` (and so needs the pose)."""
-        return self.params.enabled and step % self.period_steps == 0
-
     def on_physics_step(self, step: int, position_m: np.ndarray | None,
                         quaternion_xyzw: np.ndarray | None) -> list[MocapSample]:
         """Measure at step ``step`` if due and return the samples whose arrival is this step.
 
-        The pose (N, 3) positions and (N, 4) quaternions may be None at steps where
-        :meth:`measures_at` is False.
+        The pose: (N, 3) positions and (N, 4) quaternions of the true state (None with a kernel).
         """
         if not self.params.enabled:
             return []
@@ -89,20 +90,27 @@ class MocapStream:
 
     def _measure(self, step: int, position_m: np.ndarray, quaternion_xyzw: np.ndarray) -> None:
         p = self.params
-        # The simulator replaces its state arrays every step (never writes into them): no copies.
-        pos = position_m
-        quat = quaternion_xyzw
         # Draw every stream every time so that switching one noise on or off does not shift the others.
         # Columns 0-2 position noise, 3-5 rotation vector, 6 dropout: P(Z < ndtri(p)) = p.
-        gauss, rotate = self._noise.next()
-        keep = gauss[:, 6] >= self._drop_threshold
-        if p.position_std_m > 0:
-            pos = pos + p.position_std_m * gauss[:, :3]
-        if rotate is not None:
-            quat = (rotate @ quat[:, :, None])[:, :, 0]
+        if self._kernel is not None:
+            table = self._kernel.mocap(self._noise, p.position_std_m, self._drop_threshold)
+            pos, quat = table[:, 0:3], table[:, 3:7]
+            kept = [i for i, k in enumerate(table[:, 7].tolist()) if k]
+        else:
+            # The simulator replaces its state arrays every step (never writes into them): no copies.
+            pos = position_m
+            quat = quaternion_xyzw
+            gauss, rotate = self._noise.next()
+            kept = np.flatnonzero(gauss[:, 6] >= self._drop_threshold)
+            if p.position_std_m > 0:
+                pos = pos + p.position_std_m * gauss[:, :3]
+            if rotate is not None:
+                quat = (rotate @ quat[:, :, None])[:, :, 0]
         stamp = step / self.physics_rate_hz
         arrival_step = step + self.latency_steps
         arrival = arrival_step / self.physics_rate_hz
         names = self.names
-        samples = [MocapSample(names[i], stamp, arrival, pos[i], quat[i]) for i in np.flatnonzero(keep)]
+        # list() of a 2-D array gives its rows as views in one call, cheaper than indexing each.
+        rows_p, rows_q = list(pos), list(quat)
+        samples = [MocapSample(names[i], stamp, arrival, rows_p[i], rows_q[i]) for i in kept]
         self._queue.append((arrival_step, samples))

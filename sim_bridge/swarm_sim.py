@@ -185,9 +185,11 @@ class SwarmSim:
             return None
         e = config.onboard_estimate
         self._est_std = (ctypes.c_double * 3)(e.position_std_m, e.velocity_std_mps, e.rate_std_radps)
-        return EffectsKernel(lib, self._n, config.steps_per_control, self._thrust_geometry, self._mix[:, 3, 4:],
+        kernel = EffectsKernel(lib, self._n, config.steps_per_control, self._thrust_geometry, self._mix[:, 3, 4:],
                              self._ge_coeff, self._ge_h_min if self._ge_on else None, self._rotor_pos_t,
                              self._drag_matrix[0], self._drag_on or bool(self._frame_drag), self._lag_decay[:, :, 0])
+        self._mocap.use_kernel(kernel)
+        return kernel
 
     @property
     def physics_kernel(self) -> str:
@@ -318,6 +320,9 @@ class SwarmSim:
 
         hover = np.sqrt(self._mass_nominal * GRAVITY_MPS2 / (4.0 * self._kf_nominal))
         self._w = np.repeat(hover[:, None], 4, axis=1) if scenario.hover_start else np.zeros((self._n, 4))
+        if self._kernel is not None:
+            self._kernel.set_rotor_speeds(self._w)
+            self._kernel_kf_stale = True
         self._w_cmd = self._w.copy()
         self._u_held = self._w ** 2
         self._mode = ["motor"] * self._n
@@ -333,7 +338,8 @@ class SwarmSim:
             tracker.reset()
         self._step_count = 0
         self._read_state()
-        self._pending_mocap = self._mocap.on_physics_step(0, *self._mocap_pose(0))
+        self._pending_mocap = self._mocap.on_physics_step(0, self._pos, self._quat) if self._kernel is None else \
+            self._mocap.on_physics_step(0, None, None)
         if self._kernel is None:
             self._estimate = self._make_estimate(self.state())
             return self.state()
@@ -403,25 +409,18 @@ class SwarmSim:
         # No copies needed: _read_state replaces these arrays, it never writes into them.
         return SwarmState(self.names, self.time_s, self._pos, self._quat, self._vel, omega_body)
 
-    def _mocap_pose(self, step: int) -> tuple[Optional[np.ndarray], Optional[np.ndarray]]:
-        """Positions (N, 3) and quaternions (N, 4) for the mocap if it measures at ``step`` (the kernel
-        path forms them only then), else (None, None) on the kernel path."""
-        if self._kernel is None:
-            return self._pos, self._quat
-        if not self._mocap.measures_at(step):
-            return None, None
-        raw = self._kernel.state_np.copy()
-        return raw[:, 0:3], raw[:, 3:7]
-
     def _kernel_results(self, estimate: bool = True) -> tuple[SwarmState, SwarmState, np.ndarray]:
         """Kernel path: (truth, onboard estimate (draws the estimate noise), interaction force (N, 3) of
-        the period) from one kernel call; ``estimate=False`` draws nothing and returns the truth twice."""
+        the period) from one kernel call, and the rotor speeds now into ``_w``; ``estimate=False`` draws
+        nothing, leaves ``_w`` and returns the truth twice."""
         noisy = estimate and self._est_noisy
         table = self._kernel.end_period(self._est_noise if noisy else None, self._est_std)
         if table is None:
             raise SimBridgeError("physics state became non-finite; inputs are sanitized, so this is a simulator bug")
         t, names = self.time_s, self.names
         truth = SwarmState(names, t, table[:, 0:3], table[:, 3:7], table[:, 7:10], table[:, 10:13])
+        if estimate:
+            self._w = table[:, 29:33]
         est = SwarmState(names, t, table[:, 13:16], table[:, 16:20], table[:, 20:23], table[:, 23:26]) if noisy else truth
         return truth, est, table[:, 26:29]
 
@@ -444,7 +443,8 @@ class SwarmSim:
         Drones without a command keep their previous one (and their timeout keeps running).
         """
         commands = commands or {}
-        unknown = tuple(n for n in commands if n not in self._index)
+        # A comparison of key views runs in C: the usual case (all names known) costs no Python loop.
+        unknown = () if self._index.keys() >= commands.keys() else tuple(n for n in commands if n not in self._index)
         if unknown and self.config.on_unknown_drone == "raise":
             raise UnknownDroneError(f"commands for unknown drone(s) {list(unknown)}; the swarm has {list(self.names)}")
         t = self.time_s
@@ -476,15 +476,16 @@ class SwarmSim:
                     self._failsafes[i].command_received(t)
 
         u_applied = self._control_law(t)
-        self._w_cmd = np.sqrt(u_applied)
-        if self._thrust_scale_params.enabled:
+        kf_changed = self._thrust_scale_params.enabled
+        if kf_changed:
             self._kf_true = self._kf_nominal * thrust_factor(t, self._thrust_scale, self._thrust_scale_params)
 
         mocap = list(self._pending_mocap)
         self._pending_mocap = []
         if self._kernel is not None:
-            truth, self._estimate, force = self._kernel_period(mocap)
+            truth, self._estimate, force = self._kernel_period(mocap, u_applied, kf_changed)
         else:
+            self._w_cmd = np.sqrt(u_applied)
             self._update_slow_terms()
             interaction = 0.0
             k = self._steps_per_control
@@ -598,14 +599,17 @@ class SwarmSim:
         self._read_state()
         return fz
 
-    def _kernel_period(self, mocap: list) -> tuple[SwarmState, SwarmState, np.ndarray]:
+    def _kernel_period(self, mocap: list, u_applied: np.ndarray,
+                       kf_changed: bool) -> tuple[SwarmState, SwarmState, np.ndarray]:
         """The control period's physics steps on the kernel path; appends the mocap samples delivered.
 
         Per step one kernel call gives every drone's world force and torque as lists, which go
         to PyBullet as they are; the state PyBullet reports goes to the kernel the same way.
         """
         kernel, c, ids, hooks = self._kernel, self._client, self._body_ids, self._hooks
-        kernel.begin_period(self._w, self._w_cmd, self._kf_true)
+        # kf changes only with the thrust-scale effect (and is set once after reset otherwise).
+        kernel.begin_period(u_applied, self._kf_true if kf_changed or self._kernel_kf_stale else None)
+        self._kernel_kf_stale = False
         for sub in range(self._steps_per_control):
             ft = kernel.forces(sub)
             if hooks:
@@ -619,9 +623,7 @@ class SwarmSim:
             pb.stepSimulation(physicsClientId=c)
             self._step_count += 1
             self._read_state()
-            step = self._step_count
-            mocap.extend(self._mocap.on_physics_step(step, *self._mocap_pose(step)))
-        self._w = kernel.w_sub[-1].copy()
+            mocap.extend(self._mocap.on_physics_step(self._step_count, None, None))
         return self._kernel_results()
 
     def _external_forces(self) -> np.ndarray:

@@ -15,7 +15,7 @@
 #include <stddef.h>
 
 enum { DOWNWASH_OFF = 0, DOWNWASH_REALISTIC = 1, DOWNWASH_PAPER = 2 };
-enum { STATE_COLS = 13, TABLE_COLS = 29 };
+enum { STATE_COLS = 13, TABLE_COLS = 33 };
 
 typedef struct {
     int n;                       /* drones */
@@ -38,15 +38,15 @@ typedef struct {
     const double *gain_ij;         /* (n, n): realistic s_ij, receiver i under source j */
     const double *prop_radius_m;   /* (n): paper preset, the source's propeller radius */
     const double *kf;              /* (n): thrust constant of the period (N / (rad/s)^2) */
-    const double *w0;              /* (n, 4): rotor speeds at the start of the period (rad/s) */
-    const double *w_cmd;           /* (n, 4): commanded rotor speeds of the period (rad/s) */
+    const double *u_cmd;           /* (n, 4): commanded squared rotor speeds of the period ((rad/s)^2) */
+    double *w0;                    /* (n, 4): rotor speeds now (rad/s); the period's start, then its end */
     double *mix;                   /* (n, 4, 4): thrust_geometry * kf */
     double *ge_upright;            /* (n): ge_coeff, 0 for a drone not upright */
     double *w_sub;                 /* (n_sub, n, 4): rotor speeds after each physics step */
     double *state;                 /* (n, 13): position, quaternion, velocity, angular velocity (world) */
     double *force_torque;          /* (n, 6): world force (N) and torque (N m) of the current step */
     double *fz_sum;                /* (n): downwash f_z summed over the period's steps (N) */
-    double *table;                 /* (n, 29): truth p q v omega_body | estimate p q v omega_body | f_a */
+    double *table;                 /* (n, 33): truth p q v omega_body | estimate p q v omega_body | f_a | w */
 } simk_context;
 
 /* Bullet's btMatrix3x3::setRotation (what pybullet.getMatrixFromQuaternion returns), row-major. */
@@ -127,7 +127,8 @@ static void downwash(const simk_context *c, double *fz)
 }
 
 /* Per control period: the mixer with this period's kf, the ground-effect upright gate and the
- * rotor speeds of every physics step, w_k = w_cmd + (w_0 - w_cmd) exp(-k dt / tau). */
+ * rotor speeds of every physics step, w_k = w_cmd + (w_0 - w_cmd) exp(-k dt / tau), w_cmd = sqrt(u_cmd);
+ * w0 becomes the speeds at the end of the period. */
 void simk_begin_period(simk_context *c)
 {
     int n = c->n;
@@ -143,11 +144,13 @@ void simk_begin_period(simk_context *c)
         for (int i = 0; i < n; i++) {
             double decay = c->lag_decay[k * n + i];
             for (int m = 0; m < 4; m++) {
-                double cmd = c->w_cmd[i * 4 + m];
+                double cmd = sqrt(c->u_cmd[i * 4 + m]);
                 c->w_sub[(k * n + i) * 4 + m] = cmd + (c->w0[i * 4 + m] - cmd) * decay;
             }
         }
     }
+    for (int e = 0; e < n * 4; e++)
+        c->w0[e] = c->w_sub[(c->n_sub - 1) * n * 4 + e];
 }
 
 /* Physics step k of the period (0-based): world force and torque per drone into force_torque. */
@@ -206,7 +209,8 @@ void simk_forces(simk_context *c, int k)
     }
 }
 
-/* Truth and estimate of the end of a period into table; 0, or -1 if the state is not finite.
+/* Truth, estimate, the period's mean downwash and the rotor speeds now into table; 0, or -1 if the
+ * state is not finite.
  * noise: (n, 12) standard normal draws [p 0-2, rotvec 3-5, v 6-8, omega 9-11] or NULL (no
  * estimate noise: the estimate columns repeat the truth); rotations: (n, 4, 4) matrices of
  * q -> dq q or NULL; std: position, velocity, rate standard deviations. */
@@ -244,6 +248,32 @@ int simk_end_period(simk_context *c, const double *noise, const double *rotation
         t[26] = 0.0;
         t[27] = 0.0;
         t[28] = c->fz_sum[i] / c->n_sub;
+        for (int m = 0; m < 4; m++)
+            t[29 + m] = c->w0[i * 4 + m];
     }
     return isfinite(finite) ? 0 : -1;
+}
+
+/* Mocap measurement of the current true pose into out (n, 8): position (3), quaternion (4), kept (1/0).
+ * noise: (n, 7) standard normal draws [p 0-2, rotvec 3-5, dropout 6]; rotations: (n, 4, 4) matrices of
+ * q -> dq q or NULL; a sample is kept when its dropout draw is >= drop_threshold (sim_bridge/mocap.py). */
+void simk_mocap(const simk_context *c, const double *noise, const double *rotations, double position_std_m,
+                double drop_threshold, double *out)
+{
+    for (int i = 0; i < c->n; i++) {
+        const double *s = c->state + i * STATE_COLS;
+        const double *z = noise + i * 7;
+        double *o = out + i * 8;
+        for (int a = 0; a < 3; a++)
+            o[a] = position_std_m > 0.0 ? s[a] + position_std_m * z[a] : s[a];
+        for (int a = 0; a < 4; a++) {
+            if (rotations) {
+                const double *l = rotations + i * 16 + a * 4;
+                o[3 + a] = l[0] * s[3] + l[1] * s[4] + l[2] * s[5] + l[3] * s[6];
+            } else {
+                o[3 + a] = s[3 + a];
+            }
+        }
+        o[7] = z[6] >= drop_threshold ? 1.0 : 0.0;
+    }
 }
