@@ -12,8 +12,12 @@ force and one torque applied per body per step, no effect models. The printed ra
 
 Each figure is the best of ``--repeats`` runs, since other processes share the machine. On a
 loaded machine wall-clock ratios still swing (bare and sim run at different moments), so the
-last column is the same ratio in process CPU time (``time.process_time``), which waiting for a
-core does not inflate.
+``cpu motor/bare`` column is the same ratio in process CPU time (``time.process_time``), which
+waiting for a core does not inflate.
+
+The simulator runs its effects on the path params/sim.yaml selects (``physics_kernel``: the
+compiled kernel where the host has ``cc``, sim_bridge/kernel.py); the last column,
+``cpu numpy/bare``, is the motor run on the numpy path (the reference) in the same process.
 
 Run: ``.venv/bin/python bench/bench_sim.py [--sim-seconds 10] [--repeats 3]``
 """
@@ -53,11 +57,11 @@ def swarm_positions(n: int) -> dict[str, tuple[float, float, float]]:
     return {f"cf{i + 1}": (0.5 * (i // 2), 0.0, 1.0 + 0.4 * (i % 2)) for i in range(n)}
 
 
-def run_sim(n: int, sim_seconds: float, mode: str) -> tuple[float, float]:
-    """(wall-clock, CPU-time) real-time factor of the simulator."""
+def run_sim(n: int, sim_seconds: float, mode: str, physics_kernel: str = "auto") -> tuple[float, float]:
+    """(wall-clock, CPU-time) real-time factor of the simulator on the effects path ``physics_kernel``."""
     starts = swarm_positions(n)
     drones = {name: {"model": "cf2x", "start_position_m": list(p)} for name, p in starts.items()}
-    config = load_sim_config(overrides={**ALL_EFFECTS_ON, "drones": drones})
+    config = load_sim_config(overrides={**ALL_EFFECTS_ON, "drones": drones, "physics_kernel": physics_kernel})
     with SwarmSim(config) as sim:
         sim.reset(Scenario(hover_start=True), seed=1)
         hover = np.full(4, config.drones[0].params.hover_rotor_speed_radps ** 2)
@@ -111,18 +115,21 @@ def main() -> int:
         return max(r[0] for r in runs), max(r[1] for r in runs)
 
     targets = {2: 50.0, 16: 5.0}
+    with SwarmSim(load_sim_config()) as probe:
+        path = probe.physics_kernel
     print(f"real-time factor, all effects on, physics 240 Hz, control 120 Hz, {args.sim_seconds:g} s simulated, "
-          f"best of {args.repeats}")
+          f"best of {args.repeats}, effects path {path}")
     print(f"{'drones':>6} {'bare pybullet':>14} {'sim motor':>10} {'sim pid':>9} {'motor/bare':>11} {'target':>7} "
-          f"{'cpu motor/bare':>14}")
+          f"{'cpu motor/bare':>14} {'cpu numpy/bare':>14}")
     for n in args.sizes:
         bare, bare_cpu = best(run_bare, n, args.sim_seconds)
         motor, motor_cpu = best(run_sim, n, args.sim_seconds, "motor")
         pid, _ = best(run_sim, n, args.sim_seconds, "pid")
+        _, numpy_cpu = best(run_sim, n, args.sim_seconds, "motor", "numpy")
         target = targets.get(n)
         verdict = "" if target is None else (f">={target:g} " + ("ok" if motor >= target else "MISSED"))
         print(f"{n:>6} {bare:>13.1f}x {motor:>9.1f}x {pid:>8.1f}x {motor / bare:>11.3f} {verdict:>7} "
-              f"{motor_cpu / bare_cpu:>14.3f}")
+              f"{motor_cpu / bare_cpu:>14.3f} {numpy_cpu / bare_cpu:>14.3f}")
     return 0
 
 
