@@ -23,6 +23,7 @@ import ctypes
 import functools
 import logging
 import os
+import weakref
 from pathlib import Path
 
 import numpy as np
@@ -38,9 +39,6 @@ KERNEL_CHOICES = ("auto", "c", "numpy")
 ENV_SWITCH = "LINGP_SIM_KERNEL"
 STATE_COLS = 13
 """Columns of the kernel's state buffer: position (3), quaternion (4), velocity (3), angular velocity (3, world)."""
-TABLE_COLS = 33
-"""Columns of the end-of-period table: truth and estimate (13 each: p, q, v, body rates), interaction force (3),
-rotor speeds (4)."""
 DOWNWASH_CODES = {None: 0, "realistic": 1, "paper": 2}
 
 _log = logging.getLogger(__name__)
@@ -141,7 +139,7 @@ class EffectsKernel:
             "gain_ij": np.zeros((n, n)), "prop_radius_m": np.zeros(n), "kf": np.zeros(n), "u_cmd": np.zeros((n, 4)),
             "w0": np.zeros((n, 4)), "mix": np.zeros((n, 4, 4)), "ge_upright": np.zeros(n),
             "w_sub": np.zeros((n_sub, n, 4)), "force_torque": np.zeros((n, 6)), "fz_sum": np.zeros(n),
-            "table": np.zeros((n, TABLE_COLS)), "mocap": np.zeros((n, 8))}
+            "table": np.zeros(n * 33), "mocap": np.zeros(n * 8)}
         #: The state PyBullet reports, written by the simulator after every physics step
         #: (``state[:] = flat list``: a ctypes array takes a list faster than numpy does).
         self.state = (ctypes.c_double * (n * STATE_COLS))()
@@ -155,13 +153,19 @@ class EffectsKernel:
         self._ref = ctypes.byref(ctx)
         a = self._arrays
         self._kf, self._w0, self._u_cmd = a["kf"], a["w0"], a["u_cmd"]
-        self._table = a["table"]
+        # One block per field (swarm_kernel.c simk_end_period): a copy of a block, iterated, gives
+        # every field's array, fewer numpy calls than slicing one row-per-drone table.
+        self._vec3 = a["table"][:21 * n].reshape(7, n, 3)
+        self._vec4 = a["table"][21 * n:].reshape(3, n, 4)
         # The force/torque output as a ctypes array: slicing it gives the lists PyBullet takes.
         self._ft = (ctypes.c_double * (n * 6)).from_buffer(a["force_torque"])
         self.force_torque_np = a["force_torque"]
-        self._mocap = a["mocap"]
-        self._mocap_ptr = _pointer(self._mocap)
-        self._rows = {}
+        self._mocap_p = a["mocap"][:3 * n].reshape(n, 3)
+        self._mocap_q = a["mocap"][3 * n:7 * n].reshape(n, 4)
+        self._mocap_kept = (ctypes.c_double * n).from_buffer(a["mocap"], 7 * n * 8)
+        self._mocap_ptr = _pointer(a["mocap"])
+        # Noise source -> its current block and the block's addresses (weak: a reset makes new sources).
+        self._rows: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
     def set_world(self, downwash, wind_mps: np.ndarray, frame_drag_n_per_mps: float) -> None:
         """Per reset: the downwash model (:class:`sim_bridge.downwash.DownwashModel` or None) and the wind."""
@@ -200,34 +204,35 @@ class EffectsKernel:
         self._lib.simk_forces(self._ref, k)
         return self._ft[:]
 
-    def end_period(self, noise=None, std=None) -> np.ndarray | None:
-        """(n, 33) table [truth p q v omega_body | estimate | interaction force | rotor speeds] (a fresh array), or None if
-        the state is not finite. ``noise``: the :class:`sim_bridge.noise.NormalBlocks` of the estimate
-        (None: no estimate noise); ``std``: (3,) position, velocity and rate standard deviations."""
+    def end_period(self, noise=None, std=None) -> tuple[np.ndarray, np.ndarray] | None:
+        """Fresh arrays (7, n, 3) [truth p, v, omega_body, estimate p, v, omega_body, interaction force] and
+        (3, n, 4) [truth q, estimate q, rotor speeds], or None if the state is not finite. ``noise``: the
+        :class:`sim_bridge.noise.NormalBlocks` of the estimate (None: no estimate noise); ``std``: (3,)
+        position, velocity and rate standard deviations."""
         if noise is None:
             code = self._lib.simk_end_period(self._ref, None, None, None)
         else:
             code = self._lib.simk_end_period(self._ref, *self._next_sample(noise), std)
-        return None if code else self._table.copy()
+        return None if code else (self._vec3.copy(), self._vec4.copy())
 
-    def mocap(self, noise, position_std_m: float, drop_threshold: float) -> np.ndarray:
-        """(n, 8) fresh table [position, quaternion, kept] of a mocap measurement of the current state,
-        with the next sample of ``noise`` (the :class:`sim_bridge.noise.NormalBlocks` of the mocap)."""
+    def mocap(self, noise, position_std_m: float, drop_threshold: float) -> tuple[np.ndarray, np.ndarray, list]:
+        """A mocap measurement of the current state with the next sample of ``noise`` (the
+        :class:`sim_bridge.noise.NormalBlocks` of the mocap): fresh positions (n, 3), quaternions
+        (n, 4) and per drone whether the sample is kept (1.0) or dropped (0.0)."""
         z, rot = self._next_sample(noise)
         self._lib.simk_mocap(self._ref, z, rot, position_std_m, drop_threshold, self._mocap_ptr)
-        return self._mocap.copy()
+        return self._mocap_p.copy(), self._mocap_q.copy(), self._mocap_kept[:]
 
     def _next_sample(self, noise) -> tuple[ctypes.c_void_p, ctypes.c_void_p | None]:
-        """Addresses of the next sample of ``noise`` and of its rotation matrices (None without)."""
+        """Addresses of the next sample of ``noise`` and of its quaternions dq (None without)."""
         k = noise.next_row()
         block = noise.draws
-        cached = self._rows.get(id(noise))
+        cached = self._rows.get(noise)
         if cached is None or cached[0] is not block:
             # A new block (every 256 samples): its base addresses, once (array.ctypes is slow per call).
-            rotations = noise.rotations
-            cached = (block, block.ctypes.data, block.strides[0],
-                      None if rotations is None else rotations.ctypes.data,
-                      None if rotations is None else rotations.strides[0])
-            self._rows[id(noise)] = cached
-        _, base, stride, rot_base, rot_stride = cached
-        return ctypes.c_void_p(base + k * stride), (None if rot_base is None else ctypes.c_void_p(rot_base + k * rot_stride))
+            dq = noise.quaternions
+            cached = (block, block.ctypes.data, block.strides[0], None if dq is None else dq.ctypes.data,
+                      None if dq is None else dq.strides[0])
+            self._rows[noise] = cached
+        _, base, stride, dq_base, dq_stride = cached
+        return ctypes.c_void_p(base + k * stride), (None if dq_base is None else ctypes.c_void_p(dq_base + k * dq_stride))

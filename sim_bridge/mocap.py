@@ -71,7 +71,7 @@ class MocapStream:
     def reset(self, rng: np.random.Generator) -> None:
         self._queue.clear()
         self._noise = NormalBlocks(rng, (len(self.names), 7), rotvec_std_rad=self.params.angle_std_rad,
-                                   rotvec_columns=slice(3, 6))
+                                   rotvec_columns=slice(3, 6), matrices=self._kernel is None)
 
     def on_physics_step(self, step: int, position_m: np.ndarray | None,
                         quaternion_xyzw: np.ndarray | None) -> list[MocapSample]:
@@ -93,9 +93,8 @@ class MocapStream:
         # Draw every stream every time so that switching one noise on or off does not shift the others.
         # Columns 0-2 position noise, 3-5 rotation vector, 6 dropout: P(Z < ndtri(p)) = p.
         if self._kernel is not None:
-            table = self._kernel.mocap(self._noise, p.position_std_m, self._drop_threshold)
-            pos, quat = table[:, 0:3], table[:, 3:7]
-            kept = [i for i, k in enumerate(table[:, 7].tolist()) if k]
+            pos, quat, flags = self._kernel.mocap(self._noise, p.position_std_m, self._drop_threshold)
+            kept = [i for i, k in enumerate(flags) if k]
         else:
             # The simulator replaces its state arrays every step (never writes into them): no copies.
             pos = position_m

@@ -271,7 +271,7 @@ class SwarmSim:
         rng_params, rng_mocap, rng_est = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(3))
         # Columns: position 0-2, attitude rotation vector 3-5, velocity 6-8, body rates 9-11.
         self._est_noise = NormalBlocks(rng_est, (self._n, 12), rotvec_std_rad=cfg.onboard_estimate.attitude_std_rad,
-                                       rotvec_columns=slice(3, 6))
+                                       rotvec_columns=slice(3, 6), matrices=self._kernel is None)
         self._mocap.reset(rng_mocap)
 
         draws = rng_params.standard_normal((2, self._n))
@@ -414,15 +414,15 @@ class SwarmSim:
         the period) from one kernel call, and the rotor speeds now into ``_w``; ``estimate=False`` draws
         nothing, leaves ``_w`` and returns the truth twice."""
         noisy = estimate and self._est_noisy
-        table = self._kernel.end_period(self._est_noise if noisy else None, self._est_std)
-        if table is None:
+        fields = self._kernel.end_period(self._est_noise if noisy else None, self._est_std)
+        if fields is None:
             raise SimBridgeError("physics state became non-finite; inputs are sanitized, so this is a simulator bug")
+        (p, v, w, ep, ev, ew, force), (q, eq, rotor) = fields
         t, names = self.time_s, self.names
-        truth = SwarmState(names, t, table[:, 0:3], table[:, 3:7], table[:, 7:10], table[:, 10:13])
+        truth = SwarmState(names, t, p, q, v, w)
         if estimate:
-            self._w = table[:, 29:33]
-        est = SwarmState(names, t, table[:, 13:16], table[:, 16:20], table[:, 20:23], table[:, 23:26]) if noisy else truth
-        return truth, est, table[:, 26:29]
+            self._w = rotor
+        return truth, (SwarmState(names, t, ep, eq, ev, ew) if noisy else truth), force
 
     def _make_estimate(self, truth: SwarmState) -> SwarmState:
         e = self.config.onboard_estimate

@@ -15,7 +15,7 @@
 #include <stddef.h>
 
 enum { DOWNWASH_OFF = 0, DOWNWASH_REALISTIC = 1, DOWNWASH_PAPER = 2 };
-enum { STATE_COLS = 13, TABLE_COLS = 33 };
+enum { STATE_COLS = 13, VEC3_FIELDS = 7 };
 
 typedef struct {
     int n;                       /* drones */
@@ -46,7 +46,8 @@ typedef struct {
     double *state;                 /* (n, 13): position, quaternion, velocity, angular velocity (world) */
     double *force_torque;          /* (n, 6): world force (N) and torque (N m) of the current step */
     double *fz_sum;                /* (n): downwash f_z summed over the period's steps (N) */
-    double *table;                 /* (n, 33): truth p q v omega_body | estimate p q v omega_body | f_a | w */
+    double *table;                 /* (7, n, 3) truth p, v, omega_body, estimate p, v, omega_body, f_a,
+                                      then (3, n, 4) truth q, estimate q, rotor speeds w */
 } simk_context;
 
 /* Bullet's btMatrix3x3::setRotation (what pybullet.getMatrixFromQuaternion returns), row-major. */
@@ -61,6 +62,17 @@ static void rotation_matrix(const double *q, double *r)
     r[0] = 1.0 - (yy + zz); r[1] = xy - wz;         r[2] = xz + wy;
     r[3] = xy + wz;         r[4] = 1.0 - (xx + zz); r[5] = yz - wx;
     r[6] = xz - wy;         r[7] = yz + wx;         r[8] = 1.0 - (xx + yy);
+}
+
+/* dq * q (Hamilton product, x y z w) as the numpy path forms it, L(dq) q with L's entries +-dq
+ * (sim_bridge/noise.py), summed in the same order. */
+static void rotate_left(const double *dq, const double *q, double *out)
+{
+    double x = dq[0], y = dq[1], z = dq[2], w = dq[3];
+    out[0] = w * q[0] + -z * q[1] + y * q[2] + x * q[3];
+    out[1] = z * q[0] + w * q[1] + -x * q[2] + y * q[3];
+    out[2] = -y * q[0] + x * q[1] + w * q[2] + z * q[3];
+    out[3] = -x * q[0] + -y * q[1] + -z * q[2] + w * q[3];
 }
 
 /* realistic preset (sim_bridge/downwash.py realistic_force_from_sq) for dz >= 0 */
@@ -209,71 +221,68 @@ void simk_forces(simk_context *c, int k)
     }
 }
 
-/* Truth, estimate, the period's mean downwash and the rotor speeds now into table; 0, or -1 if the
- * state is not finite.
+/* Truth, estimate, the period's mean downwash and the rotor speeds now into table (one block per
+ * field, so that the caller gets each field's array from one copy); 0, or -1 if the state is not finite.
  * noise: (n, 12) standard normal draws [p 0-2, rotvec 3-5, v 6-8, omega 9-11] or NULL (no
- * estimate noise: the estimate columns repeat the truth); rotations: (n, 4, 4) matrices of
- * q -> dq q or NULL; std: position, velocity, rate standard deviations. */
-int simk_end_period(simk_context *c, const double *noise, const double *rotations, const double *std)
+ * estimate noise: the estimate repeats the truth); dq: (n, 4) attitude-noise quaternions dq
+ * (the estimate is dq q) or NULL; std: position, velocity, rate standard deviations. */
+int simk_end_period(simk_context *c, const double *noise, const double *dq, const double *std)
 {
     int n = c->n;
     double finite = 0.0;
+    double *v3 = c->table, *v4 = c->table + VEC3_FIELDS * n * 3;
     for (int i = 0; i < n; i++) {
         const double *s = c->state + i * STATE_COLS;
-        double *t = c->table + i * TABLE_COLS;
+        double *p = v3 + i * 3, *v = p + n * 3, *w = v + n * 3, *ep = w + n * 3, *ev = ep + n * 3, *ew = ev + n * 3,
+               *f = ew + n * 3;
+        double *q = v4 + i * 4, *eq = q + n * 4, *rotor = eq + n * 4;
         double r[9];
         for (int e = 0; e < STATE_COLS; e++)
             finite += s[e];
         rotation_matrix(s + 3, r);
-        for (int e = 0; e < 10; e++)
-            t[e] = s[e];
-        /* omega_body = R^T omega_world */
-        for (int a = 0; a < 3; a++)
-            t[10 + a] = s[10] * r[a] + s[11] * r[3 + a] + s[12] * r[6 + a];
-        double *e = t + STATE_COLS;
         const double *z = noise ? noise + i * 12 : NULL;
         for (int a = 0; a < 3; a++) {
-            e[a] = z ? t[a] + std[0] * z[a] : t[a];
-            e[7 + a] = z ? t[7 + a] + std[1] * z[6 + a] : t[7 + a];
-            e[10 + a] = z ? t[10 + a] + std[2] * z[9 + a] : t[10 + a];
+            p[a] = s[a];
+            v[a] = s[7 + a];
+            /* omega_body = R^T omega_world */
+            w[a] = s[10] * r[a] + s[11] * r[3 + a] + s[12] * r[6 + a];
+            ep[a] = z ? p[a] + std[0] * z[a] : p[a];
+            ev[a] = z ? v[a] + std[1] * z[6 + a] : v[a];
+            ew[a] = z ? w[a] + std[2] * z[9 + a] : w[a];
         }
         for (int a = 0; a < 4; a++) {
-            if (rotations) {
-                const double *l = rotations + i * 16 + a * 4;
-                e[3 + a] = l[0] * t[3] + l[1] * t[4] + l[2] * t[5] + l[3] * t[6];
-            } else {
-                e[3 + a] = t[3 + a];
-            }
+            q[a] = s[3 + a];
+            rotor[a] = c->w0[i * 4 + a];
         }
-        t[26] = 0.0;
-        t[27] = 0.0;
-        t[28] = c->fz_sum[i] / c->n_sub;
-        for (int m = 0; m < 4; m++)
-            t[29 + m] = c->w0[i * 4 + m];
+        if (dq)
+            rotate_left(dq + i * 4, q, eq);
+        else
+            for (int a = 0; a < 4; a++)
+                eq[a] = q[a];
+        f[0] = 0.0;
+        f[1] = 0.0;
+        f[2] = c->fz_sum[i] / c->n_sub;
     }
     return isfinite(finite) ? 0 : -1;
 }
 
-/* Mocap measurement of the current true pose into out (n, 8): position (3), quaternion (4), kept (1/0).
- * noise: (n, 7) standard normal draws [p 0-2, rotvec 3-5, dropout 6]; rotations: (n, 4, 4) matrices of
- * q -> dq q or NULL; a sample is kept when its dropout draw is >= drop_threshold (sim_bridge/mocap.py). */
-void simk_mocap(const simk_context *c, const double *noise, const double *rotations, double position_std_m,
+/* Mocap measurement of the current true pose into out: positions (n, 3), quaternions (n, 4), kept (n, 1/0).
+ * noise: (n, 7) standard normal draws [p 0-2, rotvec 3-5, dropout 6]; dq: (n, 4) quaternions dq
+ * (the measurement is dq q) or NULL; a sample is kept when its dropout draw is >= drop_threshold (sim_bridge/mocap.py). */
+void simk_mocap(const simk_context *c, const double *noise, const double *dq, double position_std_m,
                 double drop_threshold, double *out)
 {
     for (int i = 0; i < c->n; i++) {
         const double *s = c->state + i * STATE_COLS;
         const double *z = noise + i * 7;
-        double *o = out + i * 8;
+        double *o = out + i * 3, *oq = out + c->n * 3 + i * 4;
         for (int a = 0; a < 3; a++)
             o[a] = position_std_m > 0.0 ? s[a] + position_std_m * z[a] : s[a];
-        for (int a = 0; a < 4; a++) {
-            if (rotations) {
-                const double *l = rotations + i * 16 + a * 4;
-                o[3 + a] = l[0] * s[3] + l[1] * s[4] + l[2] * s[5] + l[3] * s[6];
-            } else {
-                o[3 + a] = s[3 + a];
-            }
-        }
-        o[7] = z[6] >= drop_threshold ? 1.0 : 0.0;
+        if (dq)
+            rotate_left(dq + i * 4, s + 3, oq);
+        else
+            for (int a = 0; a < 4; a++)
+                oq[a] = s[3 + a];
+        out[c->n * 7 + i] = z[6] >= drop_threshold ? 1.0 : 0.0;
     }
 }
