@@ -42,6 +42,8 @@ TIMING_KEYS = {"physics_rate_hz": "physics_rate_hz", "control_rate_hz": "control
 #: Keys of the simulator's file that derive from a vehicle type of params/vehicles.yaml -> the key naming it.
 VEHICLE_KEYS = {"effects.downwash.realistic.reference_mass_kg": "effects.downwash.realistic.reference_vehicle"}
 DRONE_NAME_PATTERN = re.compile(r"^cf[1-9][0-9]*$")
+#: Values of ``physics_kernel``: which path computes the effects (sim_bridge/kernel.py).
+PHYSICS_KERNELS = ("auto", "c", "numpy")
 
 
 @dataclass(frozen=True)
@@ -351,8 +353,8 @@ class SimConfig:
                      spec.start_position_m, "three values (m)")
         _require(self.on_unknown_drone in ("raise", "report"), where, "on_unknown_drone", self.on_unknown_drone,
                  "'raise' or 'report'")
-        _require(self.physics_kernel in ("auto", "c", "numpy"), where, "physics_kernel", self.physics_kernel,
-                 "'auto', 'c' or 'numpy' (sim_bridge/kernel.py)")
+        _require(self.physics_kernel in PHYSICS_KERNELS, where, "physics_kernel", self.physics_kernel,
+                 f"one of {list(PHYSICS_KERNELS)} (sim_bridge/kernel.py)")
         dw = self.effects.downwash
         _require(dw.preset in ("paper", "realistic"), "effects.downwash", "preset", dw.preset,
                  "'paper' or 'realistic'")

@@ -30,12 +30,12 @@ import numpy as np
 
 from lingp_mpc_ros.cbuild import BuildError, cached_shared_library, find_compiler
 
+from sim_bridge.config import PHYSICS_KERNELS
 from sim_bridge.errors import SimConfigError
 
 SOURCE = Path(__file__).with_name("c") / "swarm_kernel.c"
 #: C99 as written; no FMA contraction, so that the kernel rounds like numpy on every architecture.
 CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-ffp-contract=off")
-KERNEL_CHOICES = ("auto", "c", "numpy")
 ENV_SWITCH = "LINGP_SIM_KERNEL"
 STATE_COLS = 13
 """Columns of the kernel's state buffer: position (3), quaternion (4), velocity (3), angular velocity (3, world)."""
@@ -77,8 +77,8 @@ def kernel_library(choice: str) -> ctypes.CDLL | None:
     """
     if choice == "auto":
         env = os.environ.get(ENV_SWITCH, "auto")
-        if env not in KERNEL_CHOICES:
-            raise SimConfigError(f"environment: {ENV_SWITCH} = {env!r}; expected one of {list(KERNEL_CHOICES)}")
+        if env not in PHYSICS_KERNELS:
+            raise SimConfigError(f"environment: {ENV_SWITCH} = {env!r}; expected one of {list(PHYSICS_KERNELS)}")
         choice = env
     if choice == "numpy":
         return None
@@ -191,12 +191,11 @@ class EffectsKernel:
         """Rotor speeds now (n, 4) (rad/s), at reset; afterwards the kernel carries them from period to period."""
         self._w0[...] = w_radps
 
-    def begin_period(self, u_cmd: np.ndarray, kf: np.ndarray | None) -> None:
-        """Commanded squared rotor speeds (n, 4) ((rad/s)^2) and this period's kf (n,) (None: unchanged):
-        mixer, motor lag of every step, ground-effect gate."""
+    def begin_period(self, u_cmd: np.ndarray, kf: np.ndarray) -> None:
+        """Commanded squared rotor speeds (n, 4) ((rad/s)^2) and this period's kf (n,): mixer, motor lag
+        of every step, ground-effect gate."""
         self._u_cmd[...] = u_cmd
-        if kf is not None:
-            self._kf[...] = kf
+        self._kf[...] = kf
         self._lib.simk_begin_period(self._ref)
 
     def forces(self, k: int) -> list:

@@ -1,4 +1,4 @@
-"""The in-process swarm simulator: PyBullet (DIRECT) rigid bodies driven by numpy rotor and effect models.
+"""The in-process swarm simulator: PyBullet (DIRECT) rigid bodies driven by rotor and effect models.
 
 Usage::
 
@@ -12,7 +12,9 @@ commands through the first-order lag, thrust kf w^2 and yaw torque km w^2 per ro
 formed at the arm positions (plus ground effect per rotor), rotor drag, wind, downwash and
 the registered external forces are added, and the total force and torque are applied to
 the PyBullet bodies in the world frame; PyBullet adds gravity and ground contact and
-integrates. PyBullet's default damping is switched off (no unmodelled drag).
+integrates. PyBullet's default damping is switched off (no unmodelled drag). The effects run
+in numpy (the reference) or compiled (:mod:`sim_bridge.kernel`, ``physics_kernel`` in
+params/sim.yaml), with the same results to rounding.
 
 Determinism: everything random (per-drone thrust scale and mass offset, mocap noise and
 dropouts, estimate noise) comes from ``numpy.random.SeedSequence(seed)``, one child stream
@@ -322,7 +324,6 @@ class SwarmSim:
         self._w = np.repeat(hover[:, None], 4, axis=1) if scenario.hover_start else np.zeros((self._n, 4))
         if self._kernel is not None:
             self._kernel.set_rotor_speeds(self._w)
-            self._kernel_kf_stale = True
         self._w_cmd = self._w.copy()
         self._u_held = self._w ** 2
         self._mode = ["motor"] * self._n
@@ -338,8 +339,8 @@ class SwarmSim:
             tracker.reset()
         self._step_count = 0
         self._read_state()
-        self._pending_mocap = self._mocap.on_physics_step(0, self._pos, self._quat) if self._kernel is None else \
-            self._mocap.on_physics_step(0, None, None)
+        pose = (self._pos, self._quat) if self._kernel is None else (None, None)  # the kernel reads its own
+        self._pending_mocap = self._mocap.on_physics_step(0, *pose)
         if self._kernel is None:
             self._estimate = self._make_estimate(self.state())
             return self.state()
@@ -476,14 +477,13 @@ class SwarmSim:
                     self._failsafes[i].command_received(t)
 
         u_applied = self._control_law(t)
-        kf_changed = self._thrust_scale_params.enabled
-        if kf_changed:
+        if self._thrust_scale_params.enabled:
             self._kf_true = self._kf_nominal * thrust_factor(t, self._thrust_scale, self._thrust_scale_params)
 
         mocap = list(self._pending_mocap)
         self._pending_mocap = []
         if self._kernel is not None:
-            truth, self._estimate, force = self._kernel_period(mocap, u_applied, kf_changed)
+            truth, self._estimate, force = self._kernel_period(mocap, u_applied)
         else:
             self._w_cmd = np.sqrt(u_applied)
             self._update_slow_terms()
@@ -599,17 +599,14 @@ class SwarmSim:
         self._read_state()
         return fz
 
-    def _kernel_period(self, mocap: list, u_applied: np.ndarray,
-                       kf_changed: bool) -> tuple[SwarmState, SwarmState, np.ndarray]:
+    def _kernel_period(self, mocap: list, u_applied: np.ndarray) -> tuple[SwarmState, SwarmState, np.ndarray]:
         """The control period's physics steps on the kernel path; appends the mocap samples delivered.
 
         Per step one kernel call gives every drone's world force and torque as lists, which go
         to PyBullet as they are; the state PyBullet reports goes to the kernel the same way.
         """
         kernel, c, ids, hooks = self._kernel, self._client, self._body_ids, self._hooks
-        # kf changes only with the thrust-scale effect (and is set once after reset otherwise).
-        kernel.begin_period(u_applied, self._kf_true if kf_changed or self._kernel_kf_stale else None)
-        self._kernel_kf_stale = False
+        kernel.begin_period(u_applied, self._kf_true)
         for sub in range(self._steps_per_control):
             ft = kernel.forces(sub)
             if hooks:
