@@ -42,6 +42,8 @@ TIMING_KEYS = {"physics_rate_hz": "physics_rate_hz", "control_rate_hz": "control
 #: Keys of the simulator's file that derive from a vehicle type of params/vehicles.yaml -> the key naming it.
 VEHICLE_KEYS = {"effects.downwash.realistic.reference_mass_kg": "effects.downwash.realistic.reference_vehicle"}
 DRONE_NAME_PATTERN = re.compile(r"^cf[1-9][0-9]*$")
+#: Values of ``physics_kernel``: which path computes the effects (sim_bridge/kernel.py).
+PHYSICS_KERNELS = ("auto", "c", "numpy")
 
 
 @dataclass(frozen=True)
@@ -306,6 +308,7 @@ class SimConfig:
     control_rate_hz: float = 100.0
     ground_plane: bool = True
     on_unknown_drone: str = "raise"
+    physics_kernel: str = "auto"
     effects: EffectsParams = field(default_factory=EffectsParams)
     mocap: MocapParams = field(default_factory=MocapParams)
     onboard_estimate: EstimateParams = field(default_factory=EstimateParams)
@@ -350,6 +353,8 @@ class SimConfig:
                      spec.start_position_m, "three values (m)")
         _require(self.on_unknown_drone in ("raise", "report"), where, "on_unknown_drone", self.on_unknown_drone,
                  "'raise' or 'report'")
+        _require(self.physics_kernel in PHYSICS_KERNELS, where, "physics_kernel", self.physics_kernel,
+                 f"one of {list(PHYSICS_KERNELS)} (sim_bridge/kernel.py)")
         dw = self.effects.downwash
         _require(dw.preset in ("paper", "realistic"), "effects.downwash", "preset", dw.preset,
                  "'paper' or 'realistic'")
