@@ -33,6 +33,7 @@ from pathlib import Path
 import atexit
 import os
 import shutil
+import threading
 
 import numpy as np
 import yaml
@@ -54,8 +55,8 @@ from lingp_mpc_ros.cli import main as lingp  # noqa: E402
 from lingp_mpc_ros.experiments.runner import run_flight  # noqa: E402
 from lingp_mpc_ros.gp.model import GPModel  # noqa: E402
 from tests.harness import RosGraph  # noqa: E402
-from lingp_mpc_ros.launcher import process_layout  # noqa: E402
-from tests.nodes.graph import FLY, LOWER, UPPER, mission_plan, start_graph, stop_recording  # noqa: E402
+from lingp_mpc_ros.launcher import process_layout, process_of  # noqa: E402
+from tests.nodes.graph import FLY, LOWER, PLANNER, UPPER, mission_plan, start_graph, stop_recording  # noqa: E402
 
 
 def stamped_publish_times(bag: Path, topic: str) -> dict[int, int]:
@@ -67,6 +68,36 @@ def stamped_publish_times(bag: Path, topic: str) -> dict[int, int]:
     return out
 
 
+class CpuSampler:
+    """CPU time (s, user + system, all threads) of a process against the wall clock, sampled by
+    a thread every ``period_s``: the CPU one stretch of its life took, whatever else ran."""
+
+    def __init__(self, pid: int, period_s: float = 0.05) -> None:
+        self.pid, self.period_s = pid, period_s
+        self.samples: list[tuple[int, float]] = []  # (time.time_ns(), CPU s)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            try:
+                fields = Path(f"/proc/{self.pid}/stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                return  # the process has exited
+            self.samples.append((time.time_ns(), (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")))
+            self._stop.wait(self.period_s)
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join()
+
+    def cpu_s(self, t0_ns: int, t1_ns: int) -> float:
+        """CPU s between two ``time.time_ns()`` instants (interpolated between samples)."""
+        wall_ns, cpu = np.array(self.samples).T
+        return float(np.interp(t1_ns, wall_ns, cpu) - np.interp(t0_ns, wall_ns, cpu))
+
+
 def fly_graph(tmp: Path, model: Path, layout: dict[str, tuple[str, ...]], name: str) -> dict[str, float | np.ndarray]:
     """One lockstep swap through the graph grouped as ``layout``; the figures of its bag."""
     (tmp / name).mkdir()
@@ -75,7 +106,10 @@ def fly_graph(tmp: Path, model: Path, layout: dict[str, tuple[str, ...]], name: 
     plan = mission_plan()
     try:
         procs = start_graph(graph, tmp, model, bag, layout=layout)
+        # The bridge's process: with the default layout, the lockstep's.
+        sampler = CpuSampler(procs[process_of("sim_bridge", layout)].popen.pid)
         assert procs["mission"].popen.wait(timeout=600) == 0, procs["mission"].output()
+        sampler.stop()
         stop_recording(procs, layout)
     finally:
         graph.close()
@@ -93,6 +127,7 @@ def fly_graph(tmp: Path, model: Path, layout: dict[str, tuple[str, ...]], name: 
     return {
         "sim_s": (t_last - t_first) * 1e-9,
         "wall_s": (clock[t_last] - clock[t_first]) * 1e-9,
+        "bridge_cpu_s": sampler.cpu_s(clock[t_first], clock[t_last]), "load": load_average(),
         "latency_ms": np.array([(cmd[k] - odom[k]) * 1e-6 for k in cmd if k in odom and t_first <= k <= t_last]),
         "upper_ms": np.array([(upper_cmd[k] - odom[k]) * 1e-6 for k in upper_cmd if k in odom and t_first <= k <= t_last]),
         # Bridge turnaround: last answer of tick k -> /clock of tick k+1 (stepping and publishing).
@@ -124,9 +159,27 @@ def fly_swarm(tmp: Path, model: Path, scenario: str) -> dict[str, float | np.nda
             "tick_ms": np.diff([clock[k] for k in ticks]) * 1e-6}
 
 
+def fly_in_process(model: Path) -> dict[str, float]:
+    """The baseline: the same plan through the in-process runner; its real-time factor, CPU per
+    tick (ms, this process) and the lower drone's median controller step (ms, wall)."""
+    plan = mission_plan()
+    wall0, cpu0 = time.perf_counter(), time.process_time()
+    result = run_flight(plan, "linmpc_lingp", "realistic", seed=0, gp_model=GPModel.load(model))
+    wall_s, cpu_s = time.perf_counter() - wall0, time.process_time() - cpu0
+    ticks = round(plan.duration_s / PLANNER.control_period_s)
+    lower = result.log.names.index(LOWER)
+    return {"rtf": plan.duration_s / wall_s, "cpu_ms_per_tick": 1e3 * cpu_s / ticks,
+            "step_ms": 1e3 * float(np.median(result.log.step_time_s[:, lower]))}
+
+
+def load_average() -> str:
+    return Path("/proc/loadavg").read_text().split()[0]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", help="GP model (.npz); default: fly a collection and fit one")
+    parser.add_argument("--pair-only", action="store_true", help="only the pair's rows (no 3- and 5-drone swarms)")
     args = parser.parse_args()
     layouts = {"params/layout.yaml": process_layout(), "one process per node": {}}
     with tempfile.TemporaryDirectory() as tmp:
@@ -137,23 +190,26 @@ def main() -> None:
                 assert lingp(["collect", "--preset", "realistic", "--seed", "0", "--out", str(tmp)]) == 0
                 assert lingp(["gp", "fit", "--data", str(tmp / "collect.mcap"), "--out", str(tmp / "model.npz")]) == 0
             model = tmp / "model.npz"
-        plan = mission_plan()
-        start = time.perf_counter()
-        run_flight(plan, "linmpc_lingp", "realistic", seed=0, gp_model=GPModel.load(model))
-        inproc_rtf = plan.duration_s / (time.perf_counter() - start)
+        inproc = fly_in_process(model)
+        inproc_load = load_average()
         figures = {name: fly_graph(tmp, model, layout, f"graph{i}") for i, (name, layout) in enumerate(layouts.items())}
-        swarms = {scenario: fly_swarm(tmp, model, scenario) for scenario in ("swap_sss", "k_over_one")}
-    print(f"in-process runner (baseline): {inproc_rtf:.2f}x real time")
+        swarms = {} if args.pair_only else {scenario: fly_swarm(tmp, model, scenario) for scenario in ("swap_sss", "k_over_one")}
+    inproc_rtf = inproc["rtf"]
+    print(f"in-process runner (baseline): {inproc_rtf:.2f}x real time; CPU {inproc['cpu_ms_per_tick']:.2f} ms per tick, "
+          f"controller step median {inproc['step_ms']:.3f} ms (load {inproc_load})")
     for name, f in figures.items():
         rtf = f["sim_s"] / f["wall_s"]
+        ticks = f["sim_s"] / PLANNER.control_period_s
         print(f"graph, lockstep, 2 drones at 100 Hz, {name} {dict(layouts[name])}:")
         print(f"  {rtf:.2f}x real time ({f['sim_s']:.2f} s sim in {f['wall_s']:.2f} s); "
-              f"{rtf / inproc_rtf:.3f} of the baseline   [target >= 2x]")
+              f"{rtf / inproc_rtf:.3f} of the baseline   [target >= 2x]; the bridge's process: CPU "
+              f"{1e3 * f['bridge_cpu_s'] / ticks:.2f} ms per tick, {f['bridge_cpu_s'] / f['wall_s']:.2f} of a core (load {f['load']})")
         print(f"  wall time per tick: mean {f['tick_ms'].mean():.2f} ms, median {np.median(f['tick_ms']):.2f} ms; "
               f"ticks with a new LinGP {f['lingp_tick_ms'].mean():.2f} ms, the others {f['other_tick_ms'].mean():.2f} ms")
         latency = f["latency_ms"]
         print(f"  odom -> cmd_motors latency: median {np.median(latency):.3f} ms, p95 {np.percentile(latency, 95):.3f} ms "
-              f"over {latency.size} ticks   [target median <= 2 ms]")
+              f"over {latency.size} ticks   [target median <= 2 ms]; "
+              f"{np.median(latency) / inproc['step_ms']:.2f}x the in-process step   [target <= 1.5x]")
         print(f"  upper drone (PID setpoint) odom -> cmd_position: median {np.median(f['upper_ms']):.3f} ms; "
               f"bridge turnaround (last answer -> next /clock): median {np.median(f['turnaround_ms']):.3f} ms")
     for scenario, f in swarms.items():
