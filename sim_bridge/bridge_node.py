@@ -54,11 +54,10 @@ from lingp_mpc_ros.nodes.common import LOCKSTEP_QOS
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool
 
-from lingp_mpc_ros.interfaces import (
-    fill_ros_message, motor_command_from_msg, odometry_bytes, pose_bytes, position_setpoint_from_msg,
-)
+from lingp_mpc_ros.interfaces import odometry_bytes, pose_bytes
+from lingp_mpc_ros.interfaces.cdr_control import decode_motor_command, decode_position_setpoint, encode_vehicle_status
 from lingp_mpc_ros.interfaces.cdr_state import encode_clock
-from lingp_mpc_ros.interfaces.fields import header, seconds_to_ns, stamp_from_header
+from lingp_mpc_ros.interfaces.fields import seconds_to_ns, stamp_from_header
 from lingp_mpc_ros.rotation import quaternion_to_rpy
 from lingp_mpc_ros.nodes.common import declare_parameters, run_node
 from lingp_mpc_ros.errors import LingpError, ParameterError
@@ -132,10 +131,12 @@ class SimBridge(Node):
         self._poses_pub = None
         if self._interface == "native":
             self._odom_pubs = {n: self.create_publisher(Odometry, f"/{n}/odom", LOCKSTEP_QOS) for n in self.names}
+            # Commands arrive serialized and are read by interfaces.cdr_control: the 100 Hz path.
             for n in self.names:
-                self.create_subscription(MotorCommandMsg, f"/{n}/cmd_motors", lambda m, n=n: self._on_motors(n, m), LOCKSTEP_QOS)
+                self.create_subscription(MotorCommandMsg, f"/{n}/cmd_motors", lambda m, n=n: self._on_motors(n, m), LOCKSTEP_QOS,
+                                         raw=True)
                 self.create_subscription(PositionSetpoint, f"/{n}/cmd_position", lambda m, n=n: self._on_setpoint(n, m),
-                                         LOCKSTEP_QOS)
+                                         LOCKSTEP_QOS, raw=True)
         else:
             from crazyflie_interfaces.msg import FullState, Position
             from motion_capture_tracking_interfaces.msg import NamedPose, NamedPoseArray
@@ -190,17 +191,25 @@ class SimBridge(Node):
         return seconds_to_ns(self.sim.time_s)
 
     # --------------------------------------------------------------- commands
-    def _on_motors(self, name: str, msg: MotorCommandMsg) -> None:
+    def _on_motors(self, name: str, data: bytes) -> None:
         # Values are not checked here: the simulator core clamps or rejects and counts them.
-        stamp_s, omega_sq = motor_command_from_msg(msg)
+        try:
+            stamp_s, omega_sq = decode_motor_command(data, f"/{name}/cmd_motors")
+        except LingpError as exc:
+            self._warn(name, "unreadable", f"unreadable motor command ({exc}); ignored")
+            return
         self._pending[name] = MotorCommand(omega_sq)
         self._motor_drones.add(name)
         self._answered_ns[name] = seconds_to_ns(stamp_s)
         if self._mode == "lockstep":
             self._lockstep_poll()
 
-    def _on_setpoint(self, name: str, msg: PositionSetpoint) -> None:
-        stamp_s, point = position_setpoint_from_msg(msg)
+    def _on_setpoint(self, name: str, data: bytes) -> None:
+        try:
+            stamp_s, point = decode_position_setpoint(data, f"/{name}/cmd_position")
+        except LingpError as exc:
+            self._warn(name, "unreadable", f"unreadable setpoint ({exc}); ignored")
+            return
         self._pending[name] = SetpointCommand(position_m=point[0:3], velocity_mps=point[3:6], yaw_rad=float(point[9]))
         # A setpoint stamped with the tick answers it, like a motor command.
         self._answered_ns[name] = seconds_to_ns(stamp_s)
@@ -313,21 +322,15 @@ class SimBridge(Node):
         self._last_poses = msg
         self._poses_pub.publish(msg)
 
-    def _status(self, name: str, i: int, t_s: float, result: StepResult | None) -> VehicleStatus:
-        msg = fill_ros_message(VehicleStatus(), {"header": header(t_s, "world"), "drone": name})
-        msg.lockstep_timeouts = self._timeouts[name]
+    def _status(self, name: str, i: int, t_s: float, result: StepResult | None) -> bytes:
+        """The serialized VehicleStatus of drone ``name`` (index ``i``) at ``t_s`` (s); before the first step, idle."""
         if result is None:
-            msg.mode = "idle"
-            return msg
-        msg.mode = result.failsafe[i]
-        msg.command_source = "motor" if name in self._motor_drones else ("setpoint" if msg.mode != "idle" else "")
+            return encode_vehicle_status(t_s, name, "idle", "", (), (), self._timeouts[name], np.zeros(4), np.zeros(3))
+        mode = result.failsafe[i]
+        source = "motor" if name in self._motor_drones else ("setpoint" if mode != "idle" else "")
         counts = result.command_counts.get(name, {})
-        msg.bad_command_reasons = list(counts)
-        msg.bad_command_counts = [int(c) for c in counts.values()]
-        msg.rotor_speed_radps = [float(w) for w in result.rotor_speed_radps[i]]
-        f = result.interaction_force_n[i]
-        msg.interaction_force_n.x, msg.interaction_force_n.y, msg.interaction_force_n.z = (float(v) for v in f)
-        return msg
+        return encode_vehicle_status(t_s, name, mode, source, list(counts), list(counts.values()), self._timeouts[name],
+                                     result.rotor_speed_radps[i], result.interaction_force_n[i])
 
     # ------------------------------------------------------------- services
     def _on_reset(self, request: ResetSimulation.Request, response: ResetSimulation.Response) -> ResetSimulation.Response:

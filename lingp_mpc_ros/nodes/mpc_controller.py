@@ -78,10 +78,11 @@ from lingp_mpc_ros.roles.full_state import full_state_from_plan
 from lingp_mpc_ros.rotation import rpy_to_quaternion
 from lingp_mpc_ros.roles.tick_gate import HeldTick, TickGate, TickWaits
 from lingp_mpc_ros.interfaces import (
-    FAILSAFE_HOLD, ControllerStatus, fill_ros_message, lingp_from_msg, motor_command_msg, odometry_bytes,
-    position_setpoint_msg, state_from_raw_odometry, status_msg, trajectory_reference_from_msg,
+    FAILSAFE_HOLD, ControllerStatus, fill_ros_message, lingp_from_msg, odometry_bytes,
+    state_from_raw_odometry, trajectory_reference_from_msg,
 )
 from lingp_mpc_ros.interfaces.fields import header, quaternion, stamp_from_header, vector3
+from lingp_mpc_ros.interfaces.cdr_control import encode_controller_status, encode_motor_command, encode_position_setpoint
 from lingp_mpc_ros.interfaces.cdr_state import stamp_of
 from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, declare_parameters, run_node
 
@@ -291,11 +292,12 @@ class MpcControllerNode(Node):
                                       False, -1.0, FAILSAFE_HOLD, f"controller input rejected ({exc}): holding")
         if status.failsafe == FAILSAFE_HOLD:
             self.get_logger().warning(f"{self.drone}: {status.message}", throttle_duration_sec=1.0)
+        # Serialized here (interfaces.cdr_control): message objects cost a third of each publish.
         if self.interface == "native":
-            self._motor_pub.publish(fill_ros_message(MotorCommand(), motor_command_msg(t_s, self.drone, u_sq)))
+            self._motor_pub.publish(encode_motor_command(t_s, self.drone, u_sq))
         else:
             self._send_full_state(t_s, result if status.failsafe != FAILSAFE_HOLD else None)
-        self._status_pub.publish(fill_ros_message(ControllerStatusMsg(), status_msg(status)))
+        self._status_pub.publish(encode_controller_status(status))
 
     def _send_full_state(self, t_s: float, result) -> None:
         """cmd_full_state of the tick ``t_s`` from the MPC's plan ``full_state_lead_steps`` ahead (see the module docstring).
@@ -311,7 +313,7 @@ class MpcControllerNode(Node):
             position, rpy, velocity, rates, acc = (sp.position_m, sp.rpy_rad, sp.velocity_mps,
                                                    sp.angular_velocity_body_radps, sp.acceleration_mps2)
             u_lead = result.predicted_inputs_sq[lead]
-            self._motor_pub.publish(fill_ros_message(MotorCommand(), motor_command_msg(t_lead, self.drone, u_lead)))
+            self._motor_pub.publish(encode_motor_command(t_lead, self.drone, u_lead))
         else:
             row = self.reference.at(t_lead)[0]
             position, velocity, acc = row[0:3], row[3:6], row[6:9]
@@ -327,8 +329,7 @@ class MpcControllerNode(Node):
     def _fly_setpoint(self, t_s: float, x: np.ndarray) -> None:
         row = self.reference.at(t_s)[0]
         if self.interface == "native":
-            msg = position_setpoint_msg(t_s, row[0:3], row[3:6], row[6:9], row[9])
-            self._setpoint_pub.publish(fill_ros_message(PositionSetpoint(), msg))
+            self._setpoint_pub.publish(encode_position_setpoint(t_s, "world", row))
         else:
             # Crazyswarm2's Position: no velocity feed-forward; yaw in degrees. The pose is
             # mocap's, lead_steps old: the setpoint is the reference for now.
@@ -341,7 +342,7 @@ class MpcControllerNode(Node):
         status = ControllerStatus(t_s, self.drone, "pid", x[0:3] - row[0:3] if finite else np.full(3, np.nan), 0.0, 0,
                                   True, "onboard PID", False, -1.0, 0 if finite else FAILSAFE_HOLD,
                                   "" if finite else "state not finite (the onboard PID uses its own estimate)")
-        self._status_pub.publish(fill_ros_message(ControllerStatusMsg(), status_msg(status)))
+        self._status_pub.publish(encode_controller_status(status))
 
 
 def main(args: list[str] | None = None) -> int:
