@@ -27,7 +27,9 @@ Modes: ``lockstep`` publishes the state of tick k and steps once every gated dro
 answered with a command (motor command or setpoint) stamped at (or after) tick k's time,
 or after ``lockstep_timeout_s`` of wall time (counted per drone and reported). Drones
 listed in ``lockstep_drones`` are waited for without a timeout until their first answer,
-so a run always starts at tick 0 whatever the start-up order; ``realtime``
+so a run always starts at tick 0 whatever the start-up order. A tick's ``/cfN/pose`` and
+``/cfN/sim_status``, which no controller waits on, go out when the next step begins, after the odometry has been answered (a tick that waits
+sends them within two ``LOCKSTEP_POLL_S``); ``realtime``
 steps on a wall-clock timer. Bad commands are clamped or rejected by the simulator core;
 here they become throttled warnings naming the drone and the value.
 
@@ -153,6 +155,7 @@ class SimBridge(Node):
         self.create_service(SetBool, "/sim/pause", self._on_pause)
 
         self._paused = False
+        self._deferred: list[tuple[object, bytes]] = []  # (publisher, message) of the last tick, not yet sent
         self._reset(self._seed)
         if self._mode == "realtime":
             self.create_timer(self.dt_s / self._rtf, self._step_once)
@@ -168,6 +171,7 @@ class SimBridge(Node):
 
     # ------------------------------------------------------------------ state
     def _reset(self, seed: int) -> None:
+        self._send_deferred()  # the last episode's
         states = self.sim.reset(Scenario(hover_start=self._hover_start), seed=seed)
         self._pending: dict[str, object] = {}
         self._answered_ns: dict[str, int] = {}
@@ -182,6 +186,7 @@ class SimBridge(Node):
             MocapSample(n, states.t_s, states.t_s, states.position_m[i], states.quaternion_xyzw[i])
             for i, n in enumerate(self.names))
         self._publish_state(states.t_s, states, states, mocap=first, result=None)
+        self._send_deferred()  # nothing steps at once after a reset
 
     @property
     def gated_drones(self) -> tuple[str, ...]:
@@ -242,6 +247,8 @@ class SimBridge(Node):
 
     # ------------------------------------------------------------------ steps
     def _lockstep_poll_timer(self) -> None:
+        if self._deferred and time.monotonic() - self._tick_wall_s >= LOCKSTEP_POLL_S:
+            self._send_deferred()  # a tick that waits (or a paused bridge) still gets its status out
         if self.gated_drones:
             self._lockstep_poll()
             return
@@ -273,6 +280,7 @@ class SimBridge(Node):
     def _step_once(self) -> None:
         if self._paused:
             return
+        self._send_deferred()  # before /clock moves on: the recorder logs them at their own tick
         result = self.sim.step(self._pending)
         self._pending = {}
         self._tick_wall_s = time.monotonic()
@@ -283,8 +291,10 @@ class SimBridge(Node):
         self._publish_state(result.t_s, result.states, result.estimates, result.mocap, result)
 
     def _publish_state(self, t_s, states, estimates, mocap, result: StepResult | None) -> None:
-        # /clock first (the recorder's log time), then what the controllers answer (odometry),
-        # then the rest: each publish costs ~0.1-0.3 ms, and the lockstep waits on the answers.
+        # /clock first (the recorder's log time), then what the controllers answer (odometry).
+        # The rest (poses, statuses: no controller waits on them) is sent when the next step
+        # begins (_send_deferred; in lockstep): each publish costs ~0.05-0.1 ms, and in one
+        # process (params/layout.yaml) the controllers run only after this callback returns.
         # The state stream goes out serialized (interfaces.cdr_state): building rclpy's message
         # objects would cost more than the rest of the publish.
         self._clock_pub.publish(encode_clock(t_s))
@@ -295,10 +305,16 @@ class SimBridge(Node):
                                                       estimates.velocity_mps[i], estimates.angular_velocity_body_radps[i]))
         if self._poses_pub is not None:
             self._publish_poses(mocap)
-        for sample in mocap:
-            self._pose_pubs[sample.drone].publish(pose_bytes(sample.stamp_s, sample.position_m, sample.quaternion_xyzw))
-        for i, n in enumerate(self.names):
-            self._status_pubs[n].publish(self._status(n, i, t_s, result))
+        self._deferred = [(self._pose_pubs[s.drone], pose_bytes(s.stamp_s, s.position_m, s.quaternion_xyzw)) for s in mocap]
+        self._deferred += [(self._status_pubs[n], self._status(n, i, t_s, result)) for i, n in enumerate(self.names)]
+        if self._mode != "lockstep":
+            self._send_deferred()
+
+    def _send_deferred(self) -> None:
+        """Publish the last tick's poses and statuses (see :meth:`_publish_state`)."""
+        deferred, self._deferred = self._deferred, []
+        for publisher, data in deferred:
+            publisher.publish(data)
 
     def _publish_poses(self, mocap) -> None:
         """One /poses frame of the period: each drone's newest sample, stamped with the newest capture time."""
@@ -366,7 +382,10 @@ class SimBridge(Node):
                 self._warn(parts[1], "unknown", f"commands published on {topic}, but the swarm is {list(self.names)}; ignored")
 
     def close(self) -> None:
-        self.sim.close()
+        try:
+            self._send_deferred()  # the last tick's, if the stop came within a poll period of it
+        finally:
+            self.sim.close()
 
 
 def main(args: list[str] | None = None) -> int:

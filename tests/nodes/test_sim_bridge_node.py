@@ -4,6 +4,7 @@ motor drones side by side, bad commands counted and warned, unknown drones warne
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -12,8 +13,11 @@ from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
 
-from lingp_mpc_ros.nodes.common import LOCKSTEP_QOS
-from lingp_mpc_ros.interfaces import fill_ros_message, motor_command_msg, position_setpoint_msg, state_from_odometry
+from lingp_mpc_ros.nodes.common import LOCKSTEP_QOS, WithMessageInfo
+from lingp_mpc_ros.interfaces import (
+    fill_ros_message, motor_command_msg, position_setpoint_msg, seconds_to_ns, stamp_from_header, state_from_odometry,
+)
+from sim_bridge.bridge_node import LOCKSTEP_POLL_S
 from sim_bridge.config import load_sim_config
 from tests.harness import PATIENCE_S
 
@@ -52,13 +56,22 @@ def test_lockstep_steps_once_per_answer_and_hover_holds(ros_graph):
     cmd_pub = node.create_publisher(MotorCommand, "/cf1/cmd_motors", LOCKSTEP_QOS)
     clocks: list[float] = []
     odoms: list[tuple[float, np.ndarray]] = []
+    answered_ns: dict[int, int] = {}  # tick stamp (ns) -> wall time (ns) its answer was sent
+    odom_sent_ns: dict[int, int] = {}  # tick stamp (ns) -> the bridge's publish time (ns) of its odometry
+    status_sent_ns: dict[int, int] = {}  # tick stamp (ns) -> the bridge's publish time (ns) of its sim_status
 
-    def answer(msg: Odometry) -> None:
+    def answer(msg: Odometry, info: dict) -> None:
         t_s, x = state_from_odometry(msg)
         odoms.append((t_s, x))
+        odom_sent_ns[seconds_to_ns(t_s)] = info["source_timestamp"]
+        answered_ns[seconds_to_ns(t_s)] = time.time_ns()
         cmd_pub.publish(fill_ros_message(MotorCommand(), motor_command_msg(t_s, "cf1", [HOVER_U["cf1"]] * 4)))
 
-    node.create_subscription(Odometry, "/cf1/odom", answer, LOCKSTEP_QOS)
+    def note_status(msg: VehicleStatus, info: dict) -> None:
+        status_sent_ns[seconds_to_ns(stamp_from_header(msg))] = info["source_timestamp"]
+
+    node.create_subscription(Odometry, "/cf1/odom", WithMessageInfo(answer), LOCKSTEP_QOS)
+    node.create_subscription(VehicleStatus, "/cf1/sim_status", WithMessageInfo(note_status), LOCKSTEP_QOS)
     node.create_subscription(Clock, "/clock", lambda m: clocks.append(m.clock.sec + m.clock.nanosec * 1e-9), qos)
     ros_graph.probe.spin_until(lambda: len(odoms) >= 300, timeout_s=60, what="300 lockstep ticks")
     ticks = np.array(clocks)
@@ -68,6 +81,15 @@ def test_lockstep_steps_once_per_answer_and_hover_holds(ros_graph):
     # Each answer is used for exactly one tick: odometry stamps are consecutive control periods.
     stamps = np.array([t for t, _ in odoms])
     np.testing.assert_allclose(np.diff(stamps), DT_S, rtol=0, atol=1e-9)
+    # Every answered tick's status went out, after the answer (the bridge sends it when it steps
+    # on: the controllers answer first), or when this slow answer had kept the tick waiting for
+    # the bridge's poll period (it was sent 0.1 ms after the odometry before). All times are
+    # this host's system clock.
+    ros_graph.probe.spin_until(lambda: set(answered_ns) <= set(status_sent_ns), timeout_s=PATIENCE_S,
+                               what="the status of every answered tick")
+    late = [k for k in answered_ns if k > 0 and status_sent_ns[k] < answered_ns[k]
+            and status_sent_ns[k] - odom_sent_ns[k] < LOCKSTEP_POLL_S * 1e9]
+    assert late == []
     # Nominal hover thrust from the ground: ground effect lifts the drone, and it climbs (as the
     # simulator's own hover test shows in the air, without effects, it would hold); it must climb.
     assert odoms[-1][1][2] > odoms[0][1][2] and all(np.all(np.isfinite(x)) for _, x in odoms)
