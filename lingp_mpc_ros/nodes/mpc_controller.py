@@ -83,7 +83,7 @@ from lingp_mpc_ros.interfaces import (
 )
 from lingp_mpc_ros.interfaces.fields import header, quaternion, stamp_from_header, vector3
 from lingp_mpc_ros.interfaces.cdr_control import encode_controller_status, encode_motor_command, encode_position_setpoint
-from lingp_mpc_ros.interfaces.cdr_state import stamp_of
+from lingp_mpc_ros.interfaces.cdr_state import decode_odometry, stamp_of
 from lingp_mpc_ros.nodes.common import LATCHED_QOS, LOCKSTEP_QOS, declare_parameters, run_node
 
 ALL_CONTROLLERS = CONTROLLERS + ("pid",)
@@ -211,12 +211,14 @@ class MpcControllerNode(Node):
         self._answer(self.gate.note_neighbour_reference(neighbour, self._uses_lingp))
 
     def _on_neighbour_odom(self, neighbour: str, data: bytes) -> None:
+        # Only the stamp and the position are used: read them from the serialized message.
         try:
-            t_s, x = state_from_raw_odometry(data)
+            odom = decode_odometry(data, f"/{neighbour}/odom")
         except LingpError:
             return  # a broken neighbour state is simply not used; the prediction goes stale
+        t_s = odom.t_s
         odoms = self._neighbour_odoms[neighbour]
-        odoms.append((t_s, x[0:3]))
+        odoms.append((t_s, np.array(odom.position_m)))
         del odoms[:-4]
         self._answer(self.gate.note_neighbour_odometry(neighbour, t_s, self._uses_lingp))
 
