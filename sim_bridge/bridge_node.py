@@ -28,8 +28,9 @@ answered with a command (motor command or setpoint) stamped at (or after) tick k
 or after ``lockstep_timeout_s`` of wall time (counted per drone and reported). Drones
 listed in ``lockstep_drones`` are waited for without a timeout until their first answer,
 so a run always starts at tick 0 whatever the start-up order. A tick's ``/cfN/pose`` and
-``/cfN/sim_status``, which no controller waits on, go out when the next step begins, after the odometry has been answered (a tick that waits
-sends them within two ``LOCKSTEP_POLL_S``); ``realtime``
+``/cfN/sim_status``, which no controller waits on, go out when the next step begins, after
+the odometry has been answered (a tick that waits sends them within two ``LOCKSTEP_POLL_S``);
+``realtime``
 steps on a wall-clock timer. Bad commands are clamped or rejected by the simulator core;
 here they become throttled warnings naming the drone and the value.
 
@@ -156,6 +157,7 @@ class SimBridge(Node):
 
         self._paused = False
         self._deferred: list[tuple[object, bytes]] = []  # (publisher, message) of the last tick, not yet sent
+        self._deferred_wall_s = time.monotonic()  # when they were put aside
         self._reset(self._seed)
         if self._mode == "realtime":
             self.create_timer(self.dt_s / self._rtf, self._step_once)
@@ -196,13 +198,20 @@ class SimBridge(Node):
         return seconds_to_ns(self.sim.time_s)
 
     # --------------------------------------------------------------- commands
+    def _read_command(self, name: str, topic: str, decode, data: bytes):
+        """(stamp s, values) of a serialized command on ``/<name>/<topic>``; None (warned) if unreadable."""
+        try:
+            return decode(data, f"/{name}/{topic}")
+        except LingpError as exc:
+            self._warn(name, "unreadable", f"unreadable {topic} ({exc}); ignored")
+            return None
+
     def _on_motors(self, name: str, data: bytes) -> None:
         # Values are not checked here: the simulator core clamps or rejects and counts them.
-        try:
-            stamp_s, omega_sq = decode_motor_command(data, f"/{name}/cmd_motors")
-        except LingpError as exc:
-            self._warn(name, "unreadable", f"unreadable motor command ({exc}); ignored")
+        command = self._read_command(name, "cmd_motors", decode_motor_command, data)
+        if command is None:
             return
+        stamp_s, omega_sq = command
         self._pending[name] = MotorCommand(omega_sq)
         self._motor_drones.add(name)
         self._answered_ns[name] = seconds_to_ns(stamp_s)
@@ -210,11 +219,10 @@ class SimBridge(Node):
             self._lockstep_poll()
 
     def _on_setpoint(self, name: str, data: bytes) -> None:
-        try:
-            stamp_s, point = decode_position_setpoint(data, f"/{name}/cmd_position")
-        except LingpError as exc:
-            self._warn(name, "unreadable", f"unreadable setpoint ({exc}); ignored")
+        command = self._read_command(name, "cmd_position", decode_position_setpoint, data)
+        if command is None:
             return
+        stamp_s, point = command
         self._pending[name] = SetpointCommand(position_m=point[0:3], velocity_mps=point[3:6], yaw_rad=float(point[9]))
         # A setpoint stamped with the tick answers it, like a motor command.
         self._answered_ns[name] = seconds_to_ns(stamp_s)
@@ -247,7 +255,7 @@ class SimBridge(Node):
 
     # ------------------------------------------------------------------ steps
     def _lockstep_poll_timer(self) -> None:
-        if self._deferred and time.monotonic() - self._tick_wall_s >= LOCKSTEP_POLL_S:
+        if self._deferred and time.monotonic() - self._deferred_wall_s >= LOCKSTEP_POLL_S:
             self._send_deferred()  # a tick that waits (or a paused bridge) still gets its status out
         if self.gated_drones:
             self._lockstep_poll()
@@ -307,6 +315,7 @@ class SimBridge(Node):
             self._publish_poses(mocap)
         self._deferred = [(self._pose_pubs[s.drone], pose_bytes(s.stamp_s, s.position_m, s.quaternion_xyzw)) for s in mocap]
         self._deferred += [(self._status_pubs[n], self._status(n, i, t_s, result)) for i, n in enumerate(self.names)]
+        self._deferred_wall_s = time.monotonic()
         if self._mode != "lockstep":
             self._send_deferred()
 

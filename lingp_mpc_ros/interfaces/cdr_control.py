@@ -19,9 +19,7 @@ from typing import Sequence
 import numpy as np
 
 from lingp_mpc_ros.errors import DataError
-from lingp_mpc_ros.interfaces.cdr_state import (
-    _HEADER_LEN, ENCAPSULATION_LE, _padding, _read_header, _stamp_bytes, _string_bytes,
-)
+from lingp_mpc_ros.interfaces.cdr_state import ENCAPSULATION_LE, _padding, _stamp_bytes, _string_bytes, header_and_doubles
 from lingp_mpc_ros.interfaces.status_msgs import ControllerStatus
 
 _UINT32 = struct.Struct("<I")
@@ -55,7 +53,7 @@ class _Writer:
     def uint8(self, value: int) -> None:
         self.out.append(int(value))
 
-    def bytes(self) -> bytes:
+    def finish(self) -> bytes:
         return ENCAPSULATION_LE + bytes(self.out)
 
 
@@ -63,14 +61,14 @@ def encode_motor_command(t_s: float, frame_id: str, omega_sq_rad2_s2) -> bytes:
     """Serialized ``lingp_mpc_msgs/MotorCommand``: stamp (s), the drone's body frame, squared rotor speeds (4,) ((rad/s)^2)."""
     w = _Writer(t_s, frame_id)
     w.doubles(_DOUBLES_4, np.asarray(omega_sq_rad2_s2, dtype=float).reshape(4))
-    return w.bytes()
+    return w.finish()
 
 
 def encode_position_setpoint(t_s: float, frame_id: str, point) -> bytes:
     """Serialized ``lingp_mpc_msgs/PositionSetpoint`` of a (10,) [p (m), v (m/s), a (m/s^2), yaw (rad)] (world)."""
     w = _Writer(t_s, frame_id)
     w.doubles(_DOUBLES_10, np.asarray(point, dtype=float).reshape(10))
-    return w.bytes()
+    return w.finish()
 
 
 def encode_controller_status(s: ControllerStatus) -> bytes:
@@ -87,7 +85,7 @@ def encode_controller_status(s: ControllerStatus) -> bytes:
     w.double(s.lingp_age_s)
     w.uint8(s.failsafe)
     w.string(s.message)
-    return w.bytes()
+    return w.finish()
 
 
 def encode_vehicle_status(t_s: float, drone: str, mode: str, command_source: str, bad_command_reasons: Sequence[str],
@@ -110,27 +108,16 @@ def encode_vehicle_status(t_s: float, drone: str, mode: str, command_source: str
     w.uint32(lockstep_timeouts)
     w.doubles(_DOUBLES_4, np.asarray(rotor_speed_radps, dtype=float).reshape(4))
     w.doubles(_DOUBLES_3, np.asarray(interaction_force_n, dtype=float).reshape(3))
-    return w.bytes()
-
-
-def _doubles_after_header(data: bytes, layout: struct.Struct, what: str) -> tuple[float, tuple[float, ...]]:
-    """(stamp s, the doubles) of a message that is a header followed by ``layout``'s doubles."""
-    data = bytes(data)
-    try:
-        t_s, _frame, offset = _read_header(data, what)
-        values = layout.unpack_from(data, _HEADER_LEN + offset + (-offset % 8))
-    except struct.error:
-        raise DataError(f"{what}: {len(data)} bytes are too few for a header and {layout.size // 8} float64") from None
-    return t_s, values
+    return w.finish()
 
 
 def decode_motor_command(data: bytes, what: str = "MotorCommand") -> tuple[float, np.ndarray]:
     """(stamp s, squared rotor speeds (4,) ((rad/s)^2)) of a serialized MotorCommand; values are not sanitized."""
-    t_s, values = _doubles_after_header(data, _DOUBLES_4, what)
+    t_s, _frame, values = header_and_doubles(data, _DOUBLES_4, what, "MotorCommand")
     return t_s, np.array(values)
 
 
 def decode_position_setpoint(data: bytes, what: str = "PositionSetpoint") -> tuple[float, np.ndarray]:
     """(stamp s, (10,) [p, v, a, yaw]) of a serialized PositionSetpoint."""
-    t_s, values = _doubles_after_header(data, _DOUBLES_10, what)
+    t_s, _frame, values = header_and_doubles(data, _DOUBLES_10, what, "PositionSetpoint")
     return t_s, np.array(values)

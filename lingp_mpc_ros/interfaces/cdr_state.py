@@ -129,14 +129,21 @@ def decode_odometry(data: bytes, what: str = "Odometry") -> OdometryFields:
     return OdometryFields(t_s, frame_id, child_frame_id, pose[0:3], pose[3:7], twist[0:3], twist[3:6])
 
 
-def decode_pose_stamped(data: bytes, what: str = "PoseStamped") -> PoseFields:
-    """The fields of a serialized ``geometry_msgs/PoseStamped``; DataError names what is wrong."""
+def header_and_doubles(data: bytes, layout: struct.Struct, what: str, kind: str) -> tuple[float, str, tuple[float, ...]]:
+    """(stamp s, frame_id, the doubles) of a serialized message of type ``kind`` that is a
+    ``std_msgs/Header`` followed by ``layout``'s float64 fields; DataError names what is wrong."""
     data = bytes(data)
     try:
         t_s, frame_id, offset = _read_header(data, what)
-        pose = _POSE.unpack_from(data, _HEADER_LEN + offset + (-offset % 8))
+        values = layout.unpack_from(data, _HEADER_LEN + offset + (-offset % 8))
     except struct.error:
-        raise DataError(f"{what}: {len(data)} bytes are too few for a PoseStamped") from None
+        raise DataError(f"{what}: {len(data)} bytes are too few for a {kind}") from None
+    return t_s, frame_id, values
+
+
+def decode_pose_stamped(data: bytes, what: str = "PoseStamped") -> PoseFields:
+    """The fields of a serialized ``geometry_msgs/PoseStamped``; DataError names what is wrong."""
+    t_s, frame_id, pose = header_and_doubles(data, _POSE, what, "PoseStamped")
     return PoseFields(t_s, frame_id, pose[0:3], pose[3:7])
 
 

@@ -80,7 +80,7 @@ def test_nan_survives_and_malformed_bytes_are_named():
     _, u = decode_motor_command(encode_motor_command(1.0, "cf1", [math.nan, 1.0, 2.0, 3.0]))
     assert math.isnan(u[0]) and np.all(np.isfinite(u[1:]))
     raw = encode_motor_command(1.0, "cf1", [0.0] * 4)
-    with pytest.raises(DataError, match="/cf1/cmd_motors: 30 bytes are too few for a header and 4 float64"):
+    with pytest.raises(DataError, match="/cf1/cmd_motors: 30 bytes are too few for a MotorCommand"):
         decode_motor_command(raw[:30], "/cf1/cmd_motors")
     with pytest.raises(DataError, match="/cf2/cmd_position: encapsulation '00000000': expected '00010000'"):
         decode_position_setpoint(bytes(4) + encode_position_setpoint(1.0, "world", [0.0] * 10)[4:], "/cf2/cmd_position")

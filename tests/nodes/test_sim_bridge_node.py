@@ -83,8 +83,8 @@ def test_lockstep_steps_once_per_answer_and_hover_holds(ros_graph):
     np.testing.assert_allclose(np.diff(stamps), DT_S, rtol=0, atol=1e-9)
     # Every answered tick's status went out, after the answer (the bridge sends it when it steps
     # on: the controllers answer first), or when this slow answer had kept the tick waiting for
-    # the bridge's poll period (it was sent 0.1 ms after the odometry before). All times are
-    # this host's system clock.
+    # the bridge's poll period since the odometry went out (it was sent 0.1 ms after the
+    # odometry before). All times are this host's system clock.
     ros_graph.probe.spin_until(lambda: set(answered_ns) <= set(status_sent_ns), timeout_s=PATIENCE_S,
                                what="the status of every answered tick")
     late = [k for k in answered_ns if k > 0 and status_sent_ns[k] < answered_ns[k]
