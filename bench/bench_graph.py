@@ -6,9 +6,12 @@ linearizer, two controllers, mission, recorder) and reads the recorder's bag:
 - real-time factor = sim time flown / wall time (from the DDS source timestamps of /clock);
 - pose -> command latency = source timestamp of /cf1/cmd_motors answering tick k minus that
   of /cf1/odom of tick k (the bridge publishes the odometry, the controller answers it);
+- CPU per tick of the bridge's process (the lockstep's container with the default layout),
+  sampled from /proc during the flight: moved less than the wall time by other jobs' load;
 
-and, as the baseline in the same run, the real-time factor of the in-process runner on the
-same plan (the ratio shows what the processes and DDS cost). Flown twice: with the nodes
+and, as the baseline in the same run, the real-time factor, CPU per tick and median controller
+step of the in-process runner on the same plan (the ratios show what the processes and DDS
+cost; latency over that step: the target is <= 1.5x). Flown twice: with the nodes
 grouped as params/layout.yaml says (the default of `lingp demo` and the tests), and with one
 process per node. Targets: >= 2x real time and a median latency <= 2 ms.
 
@@ -17,7 +20,7 @@ neighbour, params/layout.yaml grouping) for 3 drones (``swap_sss``) and 5 drones
 (``k_over_one`` with k = 4: a copy of params/ with that one value changed, LINGP_PARAMS_DIR),
 each with its real-time factor and wall time per tick.
 
-    .venv/bin/python bench/bench_graph.py [--model model.npz]
+    .venv/bin/python bench/bench_graph.py [--model model.npz] [--pair-only]
 """
 
 from __future__ import annotations
