@@ -27,7 +27,10 @@ Modes: ``lockstep`` publishes the state of tick k and steps once every gated dro
 answered with a command (motor command or setpoint) stamped at (or after) tick k's time,
 or after ``lockstep_timeout_s`` of wall time (counted per drone and reported). Drones
 listed in ``lockstep_drones`` are waited for without a timeout until their first answer,
-so a run always starts at tick 0 whatever the start-up order; ``realtime``
+so a run always starts at tick 0 whatever the start-up order. A tick's ``/cfN/pose`` and
+``/cfN/sim_status``, which no controller waits on, go out when the next step begins, after
+the odometry has been answered (a tick that waits sends them within two ``LOCKSTEP_POLL_S``);
+``realtime``
 steps on a wall-clock timer. Bad commands are clamped or rejected by the simulator core;
 here they become throttled warnings naming the drone and the value.
 
@@ -54,11 +57,10 @@ from lingp_mpc_ros.nodes.common import LOCKSTEP_QOS
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool
 
-from lingp_mpc_ros.interfaces import (
-    fill_ros_message, motor_command_from_msg, odometry_bytes, pose_bytes, position_setpoint_from_msg,
-)
+from lingp_mpc_ros.interfaces import odometry_bytes, pose_bytes
+from lingp_mpc_ros.interfaces.cdr_control import decode_motor_command, decode_position_setpoint, encode_vehicle_status
 from lingp_mpc_ros.interfaces.cdr_state import encode_clock
-from lingp_mpc_ros.interfaces.fields import header, seconds_to_ns, stamp_from_header
+from lingp_mpc_ros.interfaces.fields import seconds_to_ns, stamp_from_header
 from lingp_mpc_ros.rotation import quaternion_to_rpy
 from lingp_mpc_ros.nodes.common import declare_parameters, run_node
 from lingp_mpc_ros.errors import LingpError, ParameterError
@@ -132,10 +134,12 @@ class SimBridge(Node):
         self._poses_pub = None
         if self._interface == "native":
             self._odom_pubs = {n: self.create_publisher(Odometry, f"/{n}/odom", LOCKSTEP_QOS) for n in self.names}
+            # Commands arrive serialized and are read by interfaces.cdr_control: the 100 Hz path.
             for n in self.names:
-                self.create_subscription(MotorCommandMsg, f"/{n}/cmd_motors", lambda m, n=n: self._on_motors(n, m), LOCKSTEP_QOS)
+                self.create_subscription(MotorCommandMsg, f"/{n}/cmd_motors", lambda m, n=n: self._on_motors(n, m), LOCKSTEP_QOS,
+                                         raw=True)
                 self.create_subscription(PositionSetpoint, f"/{n}/cmd_position", lambda m, n=n: self._on_setpoint(n, m),
-                                         LOCKSTEP_QOS)
+                                         LOCKSTEP_QOS, raw=True)
         else:
             from crazyflie_interfaces.msg import FullState, Position
             from motion_capture_tracking_interfaces.msg import NamedPose, NamedPoseArray
@@ -152,6 +156,8 @@ class SimBridge(Node):
         self.create_service(SetBool, "/sim/pause", self._on_pause)
 
         self._paused = False
+        self._deferred: list[tuple[object, bytes]] = []  # (publisher, message) of the last tick, not yet sent
+        self._deferred_wall_s = time.monotonic()  # when they were put aside
         self._reset(self._seed)
         if self._mode == "realtime":
             self.create_timer(self.dt_s / self._rtf, self._step_once)
@@ -167,6 +173,7 @@ class SimBridge(Node):
 
     # ------------------------------------------------------------------ state
     def _reset(self, seed: int) -> None:
+        self._send_deferred()  # the last episode's
         states = self.sim.reset(Scenario(hover_start=self._hover_start), seed=seed)
         self._pending: dict[str, object] = {}
         self._answered_ns: dict[str, int] = {}
@@ -181,6 +188,7 @@ class SimBridge(Node):
             MocapSample(n, states.t_s, states.t_s, states.position_m[i], states.quaternion_xyzw[i])
             for i, n in enumerate(self.names))
         self._publish_state(states.t_s, states, states, mocap=first, result=None)
+        self._send_deferred()  # nothing steps at once after a reset
 
     @property
     def gated_drones(self) -> tuple[str, ...]:
@@ -190,17 +198,31 @@ class SimBridge(Node):
         return seconds_to_ns(self.sim.time_s)
 
     # --------------------------------------------------------------- commands
-    def _on_motors(self, name: str, msg: MotorCommandMsg) -> None:
+    def _read_command(self, name: str, topic: str, decode, data: bytes):
+        """(stamp s, values) of a serialized command on ``/<name>/<topic>``; None (warned) if unreadable."""
+        try:
+            return decode(data, f"/{name}/{topic}")
+        except LingpError as exc:
+            self._warn(name, "unreadable", f"unreadable {topic} ({exc}); ignored")
+            return None
+
+    def _on_motors(self, name: str, data: bytes) -> None:
         # Values are not checked here: the simulator core clamps or rejects and counts them.
-        stamp_s, omega_sq = motor_command_from_msg(msg)
+        command = self._read_command(name, "cmd_motors", decode_motor_command, data)
+        if command is None:
+            return
+        stamp_s, omega_sq = command
         self._pending[name] = MotorCommand(omega_sq)
         self._motor_drones.add(name)
         self._answered_ns[name] = seconds_to_ns(stamp_s)
         if self._mode == "lockstep":
             self._lockstep_poll()
 
-    def _on_setpoint(self, name: str, msg: PositionSetpoint) -> None:
-        stamp_s, point = position_setpoint_from_msg(msg)
+    def _on_setpoint(self, name: str, data: bytes) -> None:
+        command = self._read_command(name, "cmd_position", decode_position_setpoint, data)
+        if command is None:
+            return
+        stamp_s, point = command
         self._pending[name] = SetpointCommand(position_m=point[0:3], velocity_mps=point[3:6], yaw_rad=float(point[9]))
         # A setpoint stamped with the tick answers it, like a motor command.
         self._answered_ns[name] = seconds_to_ns(stamp_s)
@@ -233,6 +255,8 @@ class SimBridge(Node):
 
     # ------------------------------------------------------------------ steps
     def _lockstep_poll_timer(self) -> None:
+        if self._deferred and time.monotonic() - self._deferred_wall_s >= LOCKSTEP_POLL_S:
+            self._send_deferred()  # a tick that waits (or a paused bridge) still gets its status out
         if self.gated_drones:
             self._lockstep_poll()
             return
@@ -264,6 +288,7 @@ class SimBridge(Node):
     def _step_once(self) -> None:
         if self._paused:
             return
+        self._send_deferred()  # before /clock moves on: the recorder logs them at their own tick
         result = self.sim.step(self._pending)
         self._pending = {}
         self._tick_wall_s = time.monotonic()
@@ -274,8 +299,10 @@ class SimBridge(Node):
         self._publish_state(result.t_s, result.states, result.estimates, result.mocap, result)
 
     def _publish_state(self, t_s, states, estimates, mocap, result: StepResult | None) -> None:
-        # /clock first (the recorder's log time), then what the controllers answer (odometry),
-        # then the rest: each publish costs ~0.1-0.3 ms, and the lockstep waits on the answers.
+        # /clock first (the recorder's log time), then what the controllers answer (odometry).
+        # The rest (poses, statuses: no controller waits on them) is sent when the next step
+        # begins (_send_deferred; in lockstep): each publish costs ~0.05-0.1 ms, and in one
+        # process (params/layout.yaml) the controllers run only after this callback returns.
         # The state stream goes out serialized (interfaces.cdr_state): building rclpy's message
         # objects would cost more than the rest of the publish.
         self._clock_pub.publish(encode_clock(t_s))
@@ -286,10 +313,17 @@ class SimBridge(Node):
                                                       estimates.velocity_mps[i], estimates.angular_velocity_body_radps[i]))
         if self._poses_pub is not None:
             self._publish_poses(mocap)
-        for sample in mocap:
-            self._pose_pubs[sample.drone].publish(pose_bytes(sample.stamp_s, sample.position_m, sample.quaternion_xyzw))
-        for i, n in enumerate(self.names):
-            self._status_pubs[n].publish(self._status(n, i, t_s, result))
+        self._deferred = [(self._pose_pubs[s.drone], pose_bytes(s.stamp_s, s.position_m, s.quaternion_xyzw)) for s in mocap]
+        self._deferred += [(self._status_pubs[n], self._status(n, i, t_s, result)) for i, n in enumerate(self.names)]
+        self._deferred_wall_s = time.monotonic()
+        if self._mode != "lockstep":
+            self._send_deferred()
+
+    def _send_deferred(self) -> None:
+        """Publish the last tick's poses and statuses (see :meth:`_publish_state`)."""
+        deferred, self._deferred = self._deferred, []
+        for publisher, data in deferred:
+            publisher.publish(data)
 
     def _publish_poses(self, mocap) -> None:
         """One /poses frame of the period: each drone's newest sample, stamped with the newest capture time."""
@@ -313,21 +347,15 @@ class SimBridge(Node):
         self._last_poses = msg
         self._poses_pub.publish(msg)
 
-    def _status(self, name: str, i: int, t_s: float, result: StepResult | None) -> VehicleStatus:
-        msg = fill_ros_message(VehicleStatus(), {"header": header(t_s, "world"), "drone": name})
-        msg.lockstep_timeouts = self._timeouts[name]
+    def _status(self, name: str, i: int, t_s: float, result: StepResult | None) -> bytes:
+        """The serialized VehicleStatus of drone ``name`` (index ``i``) at ``t_s`` (s); before the first step, idle."""
         if result is None:
-            msg.mode = "idle"
-            return msg
-        msg.mode = result.failsafe[i]
-        msg.command_source = "motor" if name in self._motor_drones else ("setpoint" if msg.mode != "idle" else "")
+            return encode_vehicle_status(t_s, name, "idle", "", (), (), self._timeouts[name], np.zeros(4), np.zeros(3))
+        mode = result.failsafe[i]
+        source = "motor" if name in self._motor_drones else ("setpoint" if mode != "idle" else "")
         counts = result.command_counts.get(name, {})
-        msg.bad_command_reasons = list(counts)
-        msg.bad_command_counts = [int(c) for c in counts.values()]
-        msg.rotor_speed_radps = [float(w) for w in result.rotor_speed_radps[i]]
-        f = result.interaction_force_n[i]
-        msg.interaction_force_n.x, msg.interaction_force_n.y, msg.interaction_force_n.z = (float(v) for v in f)
-        return msg
+        return encode_vehicle_status(t_s, name, mode, source, list(counts), list(counts.values()), self._timeouts[name],
+                                     result.rotor_speed_radps[i], result.interaction_force_n[i])
 
     # ------------------------------------------------------------- services
     def _on_reset(self, request: ResetSimulation.Request, response: ResetSimulation.Response) -> ResetSimulation.Response:
@@ -363,7 +391,10 @@ class SimBridge(Node):
                 self._warn(parts[1], "unknown", f"commands published on {topic}, but the swarm is {list(self.names)}; ignored")
 
     def close(self) -> None:
-        self.sim.close()
+        try:
+            self._send_deferred()  # the last tick's, if the stop came within a poll period of it
+        finally:
+            self.sim.close()
 
 
 def main(args: list[str] | None = None) -> int:
