@@ -189,10 +189,16 @@ class MpcProblem:
 
     def objective(self, step: StepData, x_pred: np.ndarray, u_n: np.ndarray) -> float:
         """Cost of a predicted trajectory (x_0..x_N (N+1, 12), u (N, 4)), with the 1/2 scaling."""
-        ex = x_pred[1:] - step.x_ref[1:]
+        return self.trajectory_cost(step.x_ref, step.u_ref, x_pred, u_n)
+
+    def trajectory_cost(self, x_ref: np.ndarray, u_ref: np.ndarray, x_pred: np.ndarray, u_n: np.ndarray) -> float:
+        """:meth:`objective` against the references x_ref (N+1, 12), u_ref (N, 4) themselves."""
+        ex = x_pred[1:] - x_ref[1:]
         e_stage, e_end = ex[:-1].ravel(), ex[-1]
-        eu = (u_n - step.u_ref).ravel()
-        return 0.5 * float(e_stage @ (self._q_stage * e_stage) + e_end @ self.q_terminal @ e_end + eu @ (self.rbar_diag * eu))
+        eu = (u_n - u_ref).ravel()
+        # ndarray.dot, not @: for vectors this small matmul's dispatch costs twice the product.
+        return 0.5 * float(e_stage.dot(self._q_stage * e_stage) + e_end.dot(self.q_terminal.dot(e_end))
+                           + eu.dot(self.rbar_diag * eu))
 
     def disturbance_terms(
         self,

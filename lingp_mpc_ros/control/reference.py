@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from lingp_mpc_ros.errors import DataError
@@ -32,15 +34,27 @@ def reference_states(reference: np.ndarray, horizon: int, gravity_mps2: float) -
         raise DataError(f"reference: expected shape ({horizon + 1}, 6 | 9 | 12), got {ref.shape}")
     if not np.isfinite(ref).all():
         raise DataError("reference: contains non-finite values")
-    u_ref = np.zeros((horizon, NU))
-    if ref.shape[1] == NX:
-        return ref.copy(), u_ref
-    x_ref = np.zeros((horizon + 1, NX))
-    x_ref[:, 0:3] = ref[:, 0:3]
-    x_ref[:, 6:9] = ref[:, 3:6]
-    if ref.shape[1] == 9:
-        # (roll, pitch) = (a_y / -g, a_x / g) = (-a_y / g, a_x / g) exactly; two numpy calls, as
-        # this runs every control step.
-        x_ref[:, 3:5] = ref[:, 7:5:-1] / np.array([-gravity_mps2, gravity_mps2])
-        u_ref[:] = ref[:horizon, 8:9] / gravity_mps2
-    return x_ref, u_ref
+    full = ref.dot(reference_matrix(ref.shape[1], gravity_mps2))
+    return full[:, :NX], full[:horizon, NX:]
+
+
+@functools.lru_cache(maxsize=None)
+def reference_matrix(width: int, gravity_mps2: float) -> np.ndarray:
+    """The linear map of :func:`reference_states` for one reference row, read-only (width, 12 + 4).
+
+    A reference row (6 | 9 | 12,) times it gives [state reference (12,), input reference (4,)]:
+    one product per step instead of a copy per block. Its entries are 0, 1 and +-1/g: the
+    copied blocks come out exactly, the tilt and the input as a (+-1/g), within a rounding of
+    a / (+-g).
+    """
+    m = np.zeros((width, NX + NU))
+    if width == NX:
+        m[:, :NX] = np.eye(NX)
+    else:
+        m[0:3, 0:3] = m[3:6, 6:9] = np.eye(3)
+        if width == 9:
+            # (roll, pitch) = (-a_y / g, a_x / g) and u / u_hover - 1 = a_z / g on every rotor.
+            m[7, 3], m[6, 4] = -1.0 / gravity_mps2, 1.0 / gravity_mps2
+            m[8, NX:] = 1.0 / gravity_mps2
+    m.setflags(write=False)
+    return m

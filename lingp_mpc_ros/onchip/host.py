@@ -21,8 +21,8 @@ import numpy as np
 
 from lingp_mpc_ros.control.controller import ControlResult
 from lingp_mpc_ros.control.mpc_params import MpcParams, load_mpc_params
-from lingp_mpc_ros.control.problem import MpcProblem, StepData, checked_lingp, checked_step_inputs
-from lingp_mpc_ros.control.reference import reference_states
+from lingp_mpc_ros.control.problem import MpcProblem, checked_lingp, checked_step_inputs
+from lingp_mpc_ros.control.reference import reference_matrix, reference_states
 from lingp_mpc_ros.errors import DataError, ParameterError
 from lingp_mpc_ros.model.dynamics import NU, NX
 from lingp_mpc_ros.onchip.codegen import export_c
@@ -60,6 +60,10 @@ class _Status(ctypes.Structure):
                 ("primal_residual", ctypes.c_float), ("dual_residual", ctypes.c_float)]
 
 
+def _is_float_array(a) -> bool:
+    return type(a) is np.ndarray and a.dtype.kind == "f"
+
+
 def _ptr(a: np.ndarray):
     return a.ctypes.data_as(ctypes.POINTER(ctypes.c_float))
 
@@ -67,9 +71,10 @@ def _ptr(a: np.ndarray):
 class CStep:
     """One loaded copy of the C step (its static state is this object's: one library file each).
 
-    The call path is lean: float32 input and output buffers, their pointers, the status struct
-    and the views of the C step's prediction arrays are made once here; a step only copies
-    the inputs into the buffers (float64 -> float32) and calls C.
+    The call path is lean: the float32 input buffers (public, for a caller that fills them
+    itself), the output buffers, their pointers, the status struct and the views of the C step's
+    prediction arrays are made once here; a step only copies the inputs into the buffers
+    (float64 -> float32) and calls C.
 
     Parameters
     ----------
@@ -95,16 +100,20 @@ class CStep:
         self._lib = lib
         lib.lingp_mpc_init()
         n, k = horizon, max_neighbours
-        self._x_ref = np.zeros((n + 1, NX), dtype=np.float32)
-        self._u_ref = np.zeros((n, NU), dtype=np.float32)
-        self._nb = np.zeros((k, n + 1, 3), dtype=np.float32)
-        self._d_mat = np.zeros((k, 3, 3), dtype=np.float32)
-        self._c_n = np.zeros(3, dtype=np.float32)
-        self._x = np.zeros(NX, dtype=np.float32)
+        #: Input buffers: state (12,), reference (N+1, 12), (N, 4), neighbours (K_MAX, N+1, 3) m,
+        #: LinGP D (K_MAX, 3, 3) N/m and c (3,) N.
+        self.x = np.zeros(NX, dtype=np.float32)
+        self.x_ref = np.zeros((n + 1, NX), dtype=np.float32)
+        self.u_ref = np.zeros((n, NU), dtype=np.float32)
+        self.neighbours = np.zeros((k, n + 1, 3), dtype=np.float32)
+        self.d_mat = np.zeros((k, 3, 3), dtype=np.float32)
+        self.c_n = np.zeros(3, dtype=np.float32)
         self._u = np.zeros(NU, dtype=np.float32)
-        self._status = _Status()
-        self._status_ref = ctypes.byref(self._status)
-        self._p = {name: _ptr(getattr(self, "_" + name)) for name in ("x_ref", "u_ref", "nb", "d_mat", "c_n", "x", "u")}
+        #: The status of the last step (overwritten by the next one).
+        self.status = _Status()
+        self._status_ref = ctypes.byref(self.status)
+        self._p = {name: _ptr(a) for name, a in (("x_ref", self.x_ref), ("u_ref", self.u_ref), ("nb", self.neighbours),
+                                                 ("d_mat", self.d_mat), ("c_n", self.c_n), ("x", self.x), ("u", self._u))}
         # The prediction arrays are static in the C step: their addresses never change.
         self._x_pred = np.ctypeslib.as_array(lib.lingp_mpc_predicted_states(), shape=((n + 1) * NX,)).reshape(n + 1, NX)
         self._u_pred = np.ctypeslib.as_array(lib.lingp_mpc_predicted_inputs(), shape=(n * NU,)).reshape(n, NU)
@@ -120,26 +129,42 @@ class CStep:
     def set_inputs(self, x_ref: np.ndarray, u_ref: np.ndarray, neighbours: np.ndarray, d_mat: np.ndarray,
                    c_n: np.ndarray) -> None:
         """Reference (N+1, 12), (N, 4); neighbours (K, N+1, 3) m; LinGP D (K' , 3, 3) N/m (K' = 0 or K), c (3,) N."""
+        self._send(*self.load(x_ref, u_ref, neighbours, d_mat, c_n))
+
+    def load(self, x_ref: np.ndarray, u_ref: np.ndarray, neighbours: np.ndarray, d_mat: np.ndarray,
+             c_n: np.ndarray) -> tuple[int, int]:
+        """The inputs of :meth:`set_inputs` into the buffers only: returns (K, K') for :meth:`run`."""
         k, k_d = neighbours.shape[0], d_mat.shape[0]
         for name, count in (("neighbour_positions", k), ("lingp D", k_d)):
             if count > self.max_neighbours:
                 raise DataError(f"{name}: {count} neighbours, the C step was generated for "
                                 f"at most K_MAX = {self.max_neighbours} (params/onchip.yaml max_neighbours)")
-        p = self._p
-        self._x_ref[...] = x_ref
-        self._u_ref[...] = u_ref
-        self._nb[:k] = neighbours
-        self._d_mat[:k_d] = d_mat
-        self._c_n[...] = c_n
-        self._check(self._lib.lingp_mpc_set_reference(p["x_ref"], p["u_ref"]), "set_reference")
-        self._check(self._lib.lingp_mpc_set_neighbours(k, p["nb"]), "set_neighbours")
-        self._check(self._lib.lingp_mpc_set_lingp(k_d, p["d_mat"], p["c_n"]), "set_lingp")
+        self.x_ref[...] = x_ref
+        self.u_ref[...] = u_ref
+        self.neighbours[:k] = neighbours
+        self.d_mat[:k_d] = d_mat
+        self.c_n[...] = c_n
+        return k, k_d
+
+    def _send(self, k: int, k_d: int) -> None:
+        """Hand the reference, the first ``k`` neighbours and ``k_d`` LinGP terms of the buffers to C."""
+        lib, p = self._lib, self._p
+        self._check(lib.lingp_mpc_set_reference(p["x_ref"], p["u_ref"]), "set_reference")
+        self._check(lib.lingp_mpc_set_neighbours(k, p["nb"]), "set_neighbours")
+        self._check(lib.lingp_mpc_set_lingp(k_d, p["d_mat"], p["c_n"]), "set_lingp")
 
     def step(self, x: np.ndarray) -> tuple[np.ndarray, _Status]:
         """Rotor command (4,) ((rad/s)^2) and status (a copy) for the state x (12,)."""
-        self._x[...] = x
+        self.x[...] = x
         self._check(self._lib.lingp_mpc_step(self._p["x"], self._p["u"], self._status_ref), "step")
-        return self._u.astype(float), _Status.from_buffer_copy(self._status)
+        return self._u.astype(float), _Status.from_buffer_copy(self.status)
+
+    def run(self, k: int, k_d: int) -> np.ndarray:
+        """:meth:`set_inputs` and :meth:`step` on what the buffers hold (the first ``k`` neighbours,
+        ``k_d`` LinGP terms): the rotor command (4,) ((rad/s)^2); the status is :attr:`status`."""
+        self._send(k, k_d)
+        self._check(self._lib.lingp_mpc_step(self._p["x"], self._p["u"], self._status_ref), "step")
+        return self._u.astype(float)
 
     def prediction(self) -> tuple[np.ndarray, np.ndarray]:
         """Last step's predicted states (N+1, 12) and normalized inputs (N, 4) (copies)."""
@@ -186,9 +211,7 @@ class CLinMpcController:
         finally:
             # The loaded library stays mapped; the files are no longer needed.
             shutil.rmtree(self._dir, ignore_errors=True)
-        n = self.problem.horizon
-        # The objective reads only the references of its StepData: the other fields, made once.
-        self._no_terms = {"w": np.zeros((n, NX)), "normals": np.zeros((n, 0, 3)), "offsets_m": np.zeros((n, 0))}
+        self._gravity_mps2 = self.params.model.gravity_mps2
 
     @property
     def horizon(self) -> int:
@@ -199,17 +222,71 @@ class CLinMpcController:
         """Forget warm starts and the previous prediction."""
         self.c_step.reset()
 
+    def _fill(self, x, reference, neighbour_positions, lingp) -> tuple[int, int] | None:
+        """Write the step's arguments into the C step's buffers when they are float arrays of the
+        shapes a closed loop passes, and return (K neighbours, K' LinGP terms); None otherwise.
+
+        Only shapes are looked at here: NaN and inf are refused by the C setters, and then the
+        checked path (:func:`step_arrays`) names the input. Anything else unusual (lists, a zero D
+        without neighbours, more neighbours than K_MAX, ...) goes the checked path from the start.
+        """
+        c, n = self.c_step, self.problem.horizon
+        if not (_is_float_array(x) and x.shape == (NX,) and _is_float_array(reference) and reference.ndim == 2
+                and reference.shape[0] == n + 1 and reference.shape[1] in (6, 9, NX)):
+            return None
+        nb = neighbour_positions
+        if nb is None:
+            k = 0
+        elif _is_float_array(nb) and nb.shape[-2:] == (n + 1, 3) and nb.ndim in (2, 3):
+            k = 1 if nb.ndim == 2 else nb.shape[0]
+        else:
+            return None
+        if k > c.max_neighbours:
+            return None
+        if lingp is None:
+            k_d = 0
+        elif (type(lingp) is tuple and len(lingp) == 2 and _is_float_array(lingp[0]) and _is_float_array(lingp[1])
+              and lingp[1].shape == (3,) and k > 0
+              and (lingp[0].shape == (k, 3, 3) or (k == 1 and lingp[0].shape == (3, 3)))):
+            k_d = k
+        else:
+            return None
+        c.x[...] = x
+        full = reference.dot(reference_matrix(reference.shape[1], self._gravity_mps2))
+        c.x_ref[...] = full[:, :NX]
+        c.u_ref[...] = full[:n, NX:]
+        if k:
+            c.neighbours[:k] = nb
+        if lingp is None:
+            c.c_n.fill(0.0)
+        else:
+            c.d_mat[:k] = lingp[0]
+            c.c_n[...] = lingp[1]
+        return k, k_d
+
     def step(self, t_s: float, x, reference, neighbour_positions=None, lingp=None) -> ControlResult:
-        """As :meth:`LinMpcController.step <lingp_mpc_ros.control.controller.LinMpcController.step>`."""
+        """As :meth:`LinMpcController.step <lingp_mpc_ros.control.controller.LinMpcController.step>`.
+
+        The usual arguments go straight into the C step's buffers (:meth:`_fill`); the others, and
+        any the C step refuses, through the Python checks, which raise the error naming the input.
+        """
         t0 = time.perf_counter()
-        x0, x_ref, u_ref, nb, d_mat, c_n = step_arrays(self.problem, x, reference, neighbour_positions, lingp)
-        self.c_step.set_inputs(x_ref, u_ref, nb, d_mat, c_n)
+        c = self.c_step
+        counts = self._fill(x, reference, neighbour_positions, lingp)
+        if counts is None:
+            x0, x_ref, u_ref, nb, d_mat, c_n = step_arrays(self.problem, x, reference, neighbour_positions, lingp)
+            counts = c.load(x_ref, u_ref, nb, d_mat, c_n)
+            c.x[...] = x0
         t1 = time.perf_counter()
-        u_sq, status = self.c_step.step(x0)
+        try:
+            u_sq = c.run(*counts)
+        except DataError:
+            step_arrays(self.problem, x, reference, neighbour_positions, lingp)  # raises if Python can name the input
+            raise
         solve_s = time.perf_counter() - t1
-        x_pred, u_n = self.c_step.prediction()
+        status = c.status
+        x_pred, u_n = c.prediction()
         p = self.problem
-        data = StepData(x0=x0, x_ref=x_ref, u_ref=u_ref, **self._no_terms)
         return ControlResult(
             u_sq=u_sq,
             success=bool(status.converged),
@@ -221,7 +298,7 @@ class CLinMpcController:
             backend=self.backend_name,
             primal_residual=float(status.primal_residual),
             dual_residual=float(status.dual_residual),
-            objective=p.objective(data, x_pred, u_n),
+            objective=p.trajectory_cost(c.x_ref, c.u_ref, x_pred, u_n),  # the references as C got them
             predicted_states=x_pred,
             predicted_inputs_sq=p.u_hover_sq * (1.0 + u_n),
             t_s=float(t_s),

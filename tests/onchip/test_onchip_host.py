@@ -13,10 +13,11 @@ import re
 import numpy as np
 import pytest
 
-from lingp_mpc_ros.control import LinMpcController, load_mpc_params
+from lingp_mpc_ros.control import LinMpcController, load_mpc_params, reference_states
 from lingp_mpc_ros.errors import DataError, ParameterError
 from lingp_mpc_ros.onchip.codegen import c_matvec, export_c, static_ram_bytes
-from lingp_mpc_ros.onchip.host import CLinMpcController
+from lingp_mpc_ros.onchip import host
+from lingp_mpc_ros.onchip.host import CLinMpcController, step_arrays
 from lingp_mpc_ros.onchip.onchip_params import load_onchip_params
 from lingp_mpc_ros.onchip.record import RecordedSteps
 from lingp_mpc_ros.onchip.target import default_recording
@@ -89,6 +90,38 @@ def test_c_matches_python_with_three_neighbours_on_active_halfspaces():
     assert worst <= AGREE_REL_HOVER
 
 
+@pytest.mark.parametrize("width", [6, 9, 12])
+def test_arrays_skip_the_python_checks_and_give_the_checked_paths_results(steps, monkeypatch, width):
+    """The closed loop's float arrays go straight into the C buffers; the same steps with the
+    state as a list take the checked path (step_arrays, as before the fast path): the commands,
+    predictions, statuses and objectives are the same to the bit, for every reference width (a
+    vertical acceleration added so that the input reference is not zero)."""
+    checked = []
+
+    def counted_step_arrays(*args):
+        checked.append(1)
+        return step_arrays(*args)
+
+    monkeypatch.setattr(host, "step_arrays", counted_step_arrays)
+    params = load_mpc_params()
+    fast, slow = CLinMpcController(params), CLinMpcController(params)
+    g = params.model.gravity_mps2
+    for i in range(0, len(steps), 4):
+        x, ref, nb, lingp = steps.step_args(i, params.horizon)
+        ref = ref.copy()
+        ref[:, 8] = 0.5 * np.sin(np.arange(params.horizon + 1) / 3.0 + i)
+        x_ref, _ = reference_states(ref, params.horizon, g)
+        ref = {6: ref[:, :6], 9: ref, 12: x_ref}[width]
+        rf = fast.step(0.0, x, ref, nb, lingp)
+        assert not checked
+        rs = slow.step(0.0, x.tolist(), ref, nb, lingp)
+        assert checked
+        checked.clear()
+        for name in ("u_sq", "predicted_states", "predicted_inputs_sq"):
+            np.testing.assert_array_equal(getattr(rf, name), getattr(rs, name))
+        assert (rf.iterations, rf.success, rf.objective) == (rs.iterations, rs.success, rs.objective)
+
+
 def test_unrolled_matvec_leaves_out_zeros_and_keeps_float32_values():
     m = np.array([[1.0, 0.0, -2.5e-7], [0.0, 0.0, 0.0]])
     src = c_matvec("mv", m)
@@ -123,6 +156,15 @@ def test_bad_step_input_is_named():
         ctrl.step(0.0, np.zeros(12), ref, np.zeros((2, 6, 3)), (np.zeros((2, 3, 3)), np.zeros(3)))
     with pytest.raises(DataError, match="x: expected a finite array"):
         ctrl.step(0.0, np.full(12, np.nan), ref)
+    # Arrays of the right shapes skip the Python checks; what C refuses, they name afterwards.
+    nb, d_mat, c_n = np.zeros((6, 3)), np.zeros((3, 3)), np.zeros(3)
+    bad = {"reference: contains non-finite": (np.zeros(12), np.full((6, 6), np.nan), nb, (d_mat, c_n)),
+           "neighbour_positions: expected a finite": (np.zeros(12), ref, np.full((6, 3), np.inf), (d_mat, c_n)),
+           "lingp D: expected a finite": (np.zeros(12), ref, nb, (np.full((3, 3), np.nan), c_n)),
+           "lingp c: expected a finite": (np.zeros(12), ref, nb, (d_mat, np.full(3, np.nan)))}
+    for message, args in bad.items():
+        with pytest.raises(DataError, match=message):
+            ctrl.step(0.0, *args)
     # The C side checks too (here reached directly, past the Python checks).
     with pytest.raises(DataError, match="set_reference: an input is not finite"):
         ctrl.c_step.set_inputs(np.full((6, 12), np.inf), np.zeros((5, 4)), np.zeros((0, 6, 3)), np.zeros((0, 3, 3)),
