@@ -195,6 +195,9 @@ class AdmmBackend:
         # Prediction x_1..x_N = [Sx | Sw | Su] [x0; w; u] as one product per solve.
         self._pred_map = np.ascontiguousarray(np.hstack([problem.sx, problem.sw, problem.su]))
         self._theta = np.empty(self._fixed_map.shape[1])
+        # One-neighbour projection: row k of the block holds step k's normal at columns 3k..3k+2.
+        self._normal_block = np.zeros((n, 3 * n))
+        self._normal_block_idx = (np.arange(n)[:, None] * (3 * n + 3) + np.arange(3)).ravel()
         self._pred_in = np.empty(self._pred_map.shape[1])
         self.reset()
 
@@ -245,46 +248,46 @@ class AdmmBackend:
         split = int(offsets[4])
         return np.ascontiguousarray(out[:, :split]), np.ascontiguousarray(out[:, split:])
 
-    def _position_projection(
-        self, step: StepData, active_rows: np.ndarray
-    ) -> Callable[[np.ndarray, np.ndarray], None] | None:
-        """The slack step on the positions of the steps ``active_rows`` (None if there are none):
-        a function (target, new_slack) writing the projection of target's positions into new_slack.
+    def _position_projection(self, step: StepData) -> Callable[[np.ndarray, np.ndarray], None] | None:
+        """The slack step on the positions (None if no half-space is active): a function
+        (target, new_slack) writing the projection of target's positions into new_slack.
 
-        Elsewhere the half-spaces are inactive and the projection is the identity. For one
-        neighbour the closed form of :func:`project_on_halfspaces` is applied with the step's
-        normals stacked block-diagonally, so an iteration costs one product instead of a call.
+        For one neighbour the closed form of :func:`project_on_halfspaces` runs on every step at
+        once, the step's normals block-diagonally in a matrix made in the constructor (only its
+        nonzeros are written here, so a function returned earlier is stale): an iteration costs
+        one product, and the inactive steps (zero normal, offset -inf) come out unchanged. For
+        several neighbours the general projection runs on the steps with an active half-space.
         """
-        if not active_rows.size:
+        if not np.isfinite(step.offsets_m).any():
             return None
-        pos_idx = (self._n_box + 3 * active_rows[:, None] + np.arange(3)).ravel()
-        normals = step.normals[active_rows]
-        offsets = step.offsets_m[active_rows]
-        if normals.shape[1] != 1:
+        nbx = self._n_box
+        if step.normals.shape[1] != 1:
+            rows = np.nonzero(np.isfinite(step.offsets_m).any(axis=1))[0]
+            pos_idx = (nbx + 3 * rows[:, None] + np.arange(3)).ravel()
+            normals, offsets = step.normals[rows], step.offsets_m[rows]
+
             def project_general(target: np.ndarray, new_slack: np.ndarray) -> None:
                 new_slack[pos_idx] = project_on_halfspaces(target[pos_idx].reshape(-1, 3), normals, offsets).ravel()
 
             return project_general
-        m = active_rows.size
-        unit = normals[:, 0]
-        block = np.zeros((m, 3 * m))
-        block[np.arange(m)[:, None], 3 * np.arange(m)[:, None] + np.arange(3)] = unit
-        offset = offsets[:, 0]
+        unit, offset = step.normals[:, 0], step.offsets_m[:, 0]
+        block = self._normal_block
+        block.flat[self._normal_block_idx] = unit.ravel()
 
         def project_one(target: np.ndarray, new_slack: np.ndarray) -> None:
-            points = target[pos_idx]
-            violation = offset - block @ points
+            points = target[nbx:]
+            violation = offset - block.dot(points)
             np.maximum(violation, 0.0, out=violation)
-            new_slack[pos_idx] = points + (violation[:, None] * unit).ravel()
+            np.add(points, (violation[:, None] * unit).ravel(), out=new_slack[nbx:])
 
         return project_one
 
     def solve(self, step: StepData, max_iter: int | None = None) -> QpResult:
         """Run ADMM for one step's data, warm-started from the previous solution shifted by one step.
 
-        The hot path only does the iteration's arithmetic: maps, bounds and the shift index are
-        built once in the constructor, and the projection runs only on the steps whose half-spaces
-        are active (elsewhere it is the identity).
+        The hot path only does the iteration's arithmetic: maps, bounds, the shift index and the
+        one-neighbour normal block are built once in the constructor; without an active
+        half-space the position slack step is the identity and is skipped.
         """
         t0 = time.perf_counter()
         p, n, nbx = self.problem, self._n, self._n_box
@@ -303,8 +306,7 @@ class AdmmBackend:
             dual = np.zeros(self._n_slack)
         else:
             slack, dual = self._slack[self._shift_idx], self._dual[self._shift_idx]
-        active_rows = np.nonzero(np.isfinite(step.offsets_m).any(axis=1))[0]
-        project = self._position_projection(step, active_rows)
+        project = self._position_projection(step)
         eps_p, eps_d = self.settings.eps_primal, self.settings.eps_dual
         check_every = self.settings.check_every
         alpha = self.settings.alpha
@@ -313,7 +315,7 @@ class AdmmBackend:
         success = False
         it = 0
         for it in range(1, max_iter + 1):
-            out = slack_map @ (slack - dual)
+            out = slack_map.dot(slack - dual)
             out += base
             # Over-relaxation (as in OSQP): mix the new primal with the old slack.
             relaxed = out if alpha == 1.0 else alpha * out + (1.0 - alpha) * slack
@@ -342,7 +344,7 @@ class AdmmBackend:
         pred_in[NX + nx_ref :] = slack[: NU * n]
         x_pred = np.empty((n + 1, NX))
         x_pred[0] = step.x0
-        x_pred[1:] = (self._pred_map @ pred_in).reshape(n, NX)
+        self._pred_map.dot(pred_in, out=x_pred[1:].reshape(-1))
         return QpResult(
             success=success,
             status="solved" if success else "max_iter_reached",

@@ -38,10 +38,9 @@ def test_one_neighbour_projection_equals_the_general_projection():
     normals[[1, 4]] = 0.0
     step = StepData(x0=np.zeros(NX), x_ref=np.zeros((n + 1, NX)), u_ref=np.zeros((n, NU)), w=np.zeros((n, NX)),
                     normals=normals, offsets_m=offsets)
-    active = np.nonzero(np.isfinite(offsets).any(axis=1))[0]
     target = rng.normal(size=admm._n_slack)
     new_slack = target.copy()
-    admm._position_projection(step, active)(target, new_slack)
+    admm._position_projection(step)(target, new_slack)
     points = target[admm._n_box :].reshape(n, 3)
     expected = project_on_halfspaces(points, normals, offsets)
     # Same closed form, dot products summed in another order: rounding only.
