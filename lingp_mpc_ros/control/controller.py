@@ -112,7 +112,7 @@ class LinMpcController:
         x_ref, u_ref = reference_states(reference, n, self.params.model.gravity_mps2)
         w = self.problem.disturbance_terms(lingp, x0, x_ref, nb)
         if self._last_pred is not None:
-            predicted = np.vstack([self._last_pred[2:, 0:3], self._last_pred[-1:, 0:3]])
+            predicted = np.concatenate((self._last_pred[2:, 0:3], self._last_pred[-1:, 0:3]))
         else:
             predicted = x_ref[1:, 0:3]
         normals, offsets = self.problem.halfspaces(predicted, nb)

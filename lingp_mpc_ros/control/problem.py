@@ -233,7 +233,7 @@ class MpcProblem:
         d = nb[:, :n] - (x0[0:3] + x_ref[:n, 0:3] - x_ref[0, 0:3])
         force = np.einsum("jkc,jrc->kr", d, d_mat)
         force += c_vec
-        return force @ self.g.T
+        return force.dot(self.g.T)
 
     def halfspaces(
         self, predicted_positions_m: np.ndarray, neighbour_positions_m: np.ndarray | None
