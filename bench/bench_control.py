@@ -5,7 +5,8 @@ loop on the controller's own nonlinear model (RK4) with a synthetic downwash for
 upper drone follows its reference, which is also the neighbour prediction. A LinGP (D, c)
 of that synthetic force is re-linearized every 10 steps (10 Hz). Timings are wall-clock per
 call of LinMpcController.step, printed as median / p95 and as ratios against an LQR step
-(u = u_hover (1 - K x), clamped) timed in the same run.
+(u = u_hover (1 - K x), clamped) timed in the same run; the last two columns are the same
+medians in the process's CPU time (robust to preemption on a loaded machine).
 
 A second measurement: ADMM iterations needed to get as close to a tight reference solution
 as OSQP's answer (default settings) is.
@@ -71,7 +72,7 @@ def run(backend: str, horizon: int, steps: int, neighbours: int | None = None) -
     x = np.zeros(12)
     x[0:3] = plan.lower_start_m
     lingp = None
-    step_times, lqr_times, iters, fallbacks, failures, min_sep = [], [], [], 0, 0, np.inf
+    step_times, lqr_times, step_cpu, lqr_cpu, iters, fallbacks, failures, min_sep = [], [], [], [], [], 0, 0, np.inf
     for i in range(steps):
         t = i * dt
         ref = plan.lower.horizon(t, horizon, dt)
@@ -80,15 +81,18 @@ def run(backend: str, horizon: int, steps: int, neighbours: int | None = None) -
         if i % 10 == 0 and len(offsets):
             terms = [linearize(path[0] - x[0:3]) for path in paths]
             lingp = terms[0] if neighbours is None else (np.stack([d for d, _ in terms]), sum(c for _, c in terms))
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         res = ctrl.step(t, x, ref, nb, lingp)
-        t1 = time.perf_counter()
+        t1, c1 = time.perf_counter(), time.process_time()
+        t_lqr = time.perf_counter()  # the LQR's wall window without the process_time call
         # Baseline in the same loop: the clamped LQR step on the same state.
         u_lqr = np.clip(-prob.lqr.k @ (x - np.concatenate([ref[0, 0:3], [0, 0, 0], ref[0, 3:6], [0, 0, 0]])), prob.u_lo, prob.u_hi)
         u_lqr_sq = prob.u_hover_sq * (1.0 + u_lqr)
-        t2 = time.perf_counter()
+        t2, c2 = time.perf_counter(), time.process_time()
         step_times.append(t1 - t0)
-        lqr_times.append(t2 - t1)
+        lqr_times.append(t2 - t_lqr)
+        step_cpu.append(c1 - c0)
+        lqr_cpu.append(c2 - c1)
         iters.append(res.iterations)
         fallbacks += res.fallback_used
         failures += not res.success
@@ -98,6 +102,7 @@ def run(backend: str, horizon: int, steps: int, neighbours: int | None = None) -
             min_sep = min(min_sep, float(np.min(np.linalg.norm(paths[:, 0] - x[0:3], axis=1))))
     del u_lqr_sq
     st, lq = np.array(step_times[20:]), np.array(lqr_times[20:])  # skip the first steps (cold caches)
+    st_cpu, lq_cpu = np.array(step_cpu[20:]), np.array(lqr_cpu[20:])
     return {
         "backend": backend,
         "N": horizon,
@@ -112,6 +117,8 @@ def run(backend: str, horizon: int, steps: int, neighbours: int | None = None) -
         "not_converged": failures,
         "fallbacks": fallbacks,
         "min_sep_m": min_sep,
+        "cpu_median_ms": 1e3 * np.median(st_cpu),
+        "cpu_ratio_median": np.median(st_cpu) / np.median(lq_cpu),
     }
 
 
@@ -159,25 +166,28 @@ def main() -> None:
     backends = ("admm", "osqp", "c") if shutil.which("cc") else ("admm", "osqp")
     if "c" not in backends:
         print("no cc on PATH: the c rows (exported C step) are skipped")
-    print(f"{'backend':7s} {'N':>3s} {'median ms':>10s} {'p95 ms':>8s} {'LQR ms':>8s} {'x LQR':>7s} {'it med':>6s} {'it max':>6s} {'unconv':>6s} {'fallbk':>6s} {'min sep m':>9s}")
+    print(f"{'backend':7s} {'N':>3s} {'median ms':>10s} {'p95 ms':>8s} {'LQR ms':>8s} {'x LQR':>7s} {'it med':>6s} {'it max':>6s} {'unconv':>6s} {'fallbk':>6s} {'min sep m':>9s}"
+          f" {'CPU ms':>7s} {'CPU x LQR':>9s}")
     for n in args.horizons:
         for backend in backends:
             r = run(backend, n, args.steps)
             print(
                 f"{r['backend']:7s} {r['N']:3d} {r['median_ms']:10.3f} {r['p95_ms']:8.3f} {r['lqr_median_ms']:8.4f} "
                 f"{r['ratio_median']:7.1f} {r['iters_median']:6.0f} {r['iters_max']:6d} {r['not_converged']:6d} {r['fallbacks']:6d} {r['min_sep_m']:9.3f}"
+                f" {r['cpu_median_ms']:7.3f} {r['cpu_ratio_median']:9.1f}"
             )
     counts = admm_iterations_to_osqp_accuracy(20, args.steps)
     print(f"ADMM iterations to OSQP's accuracy (N=20, {len(counts)} sampled steps): median {np.median(counts):.0f}, max {max(counts)}")
     print("K neighbours (N=20; x LQR = median and p95 step over the median LQR step of the same run):")
-    print(f"{'backend':7s} {'K':>3s} {'median ms':>10s} {'p95 ms':>8s} {'LQR ms':>8s} {'x LQR':>7s} {'p95 x':>7s} {'it med':>6s} {'it max':>6s} {'unconv':>6s} {'fallbk':>6s} {'min sep m':>9s}")
+    print(f"{'backend':7s} {'K':>3s} {'median ms':>10s} {'p95 ms':>8s} {'LQR ms':>8s} {'x LQR':>7s} {'p95 x':>7s} {'it med':>6s} {'it max':>6s} {'unconv':>6s} {'fallbk':>6s} {'min sep m':>9s}"
+          f" {'CPU ms':>7s} {'CPU x LQR':>9s}")
     for k_nb in range(len(NEIGHBOUR_OFFSETS_M) + 1):
         for backend in backends:
             r = run(backend, 20, args.steps, neighbours=k_nb)
             print(
                 f"{r['backend']:7s} {r['K']:3d} {r['median_ms']:10.3f} {r['p95_ms']:8.3f} {r['lqr_median_ms']:8.4f} "
                 f"{r['ratio_median']:7.1f} {r['ratio_p95']:7.1f} {r['iters_median']:6.0f} {r['iters_max']:6d} {r['not_converged']:6d} "
-                f"{r['fallbacks']:6d} {r['min_sep_m']:9.3f}"
+                f"{r['fallbacks']:6d} {r['min_sep_m']:9.3f} {r['cpu_median_ms']:7.3f} {r['cpu_ratio_median']:9.1f}"
             )
 
 
