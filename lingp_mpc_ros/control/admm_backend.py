@@ -189,8 +189,10 @@ class AdmmBackend:
         self._rho_vec = np.concatenate(
             [np.full(NU * n, self.settings.rho), np.full(2 * n, self.settings.rho_tilt), np.full(3 * n, self.settings.rho_position)]
         )
-        self._lo = np.concatenate([np.full(NU * n, problem.u_lo), np.full(2 * n, -problem.tilt_max_rad)])
-        self._hi = np.concatenate([np.full(NU * n, problem.u_hi), np.full(2 * n, problem.tilt_max_rad)])
+        # Box bounds over the whole slack vector, +-inf on the positions: one clamp of the vector
+        # (exact: max(v, -inf) = v) instead of a copy and a clamp of its box part.
+        self._lo = np.concatenate([np.full(NU * n, problem.u_lo), np.full(2 * n, -problem.tilt_max_rad), np.full(3 * n, -np.inf)])
+        self._hi = np.concatenate([np.full(NU * n, problem.u_hi), np.full(2 * n, problem.tilt_max_rad), np.full(3 * n, np.inf)])
         self._shift_idx = self._build_shift_index()
         # Prediction x_1..x_N = [Sx | Sw | Su] [x0; w; u] as one product per solve.
         self._pred_map = np.ascontiguousarray(np.hstack([problem.sx, problem.sw, problem.su]))
@@ -290,7 +292,7 @@ class AdmmBackend:
         half-space the position slack step is the identity and is skipped.
         """
         t0 = time.perf_counter()
-        p, n, nbx = self.problem, self._n, self._n_box
+        p, n = self.problem, self._n
         max_iter = self.settings.max_iter if max_iter is None else int(max_iter)
         theta = self._theta
         nx_ref = NX * n
@@ -301,8 +303,7 @@ class AdmmBackend:
         base = self._fixed_map @ theta
         lo, hi, slack_map = self._lo, self._hi, self._slack_map
         if self._slack is None:
-            slack = base.copy()
-            np.minimum(np.maximum(slack[:nbx], lo), hi, out=slack[:nbx])
+            slack = np.minimum(np.maximum(base, lo), hi)
             dual = np.zeros(self._n_slack)
         else:
             slack, dual = self._slack[self._shift_idx], self._dual[self._shift_idx]
@@ -320,9 +321,8 @@ class AdmmBackend:
             # Over-relaxation (as in OSQP): mix the new primal with the old slack.
             relaxed = out if alpha == 1.0 else alpha * out + (1.0 - alpha) * slack
             target = relaxed + dual
-            new_slack = target.copy()
-            np.maximum(target[:nbx], lo, out=new_slack[:nbx])
-            np.minimum(new_slack[:nbx], hi, out=new_slack[:nbx])
+            new_slack = np.maximum(target, lo)
+            np.minimum(new_slack, hi, out=new_slack)
             if project is not None:
                 project(target, new_slack)
             dual += relaxed

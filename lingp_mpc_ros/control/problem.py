@@ -256,17 +256,15 @@ class MpcProblem:
         """
         n = self.horizon
         k_nb = 0 if neighbour_positions_m is None else neighbour_positions_m.shape[0]
-        normals = np.zeros((n, k_nb, 3))
-        offsets = np.full((n, k_nb), -np.inf)
         if k_nb == 0:
-            return normals, offsets
+            return np.zeros((n, 0, 3)), np.zeros((n, 0))
         nb = np.swapaxes(neighbour_positions_m[:, 1 : n + 1], 0, 1)  # (N, K, 3)
         rel = predicted_positions_m[:, None, :] - nb
         dist = np.sqrt(np.einsum("nki,nki->nk", rel, rel))
         cons = self.params.constraints
         active = dist < cons.collision_activation_m
         if not active.any():
-            return normals, offsets
+            return np.zeros((n, k_nb, 3)), np.full((n, k_nb), -np.inf)
         # Coincident predictions give no direction; separate vertically (the swap's geometry).
         degenerate = dist < 1e-9
         if degenerate.any():
@@ -274,6 +272,5 @@ class MpcProblem:
             dist[degenerate] = 1.0
         unit = rel / dist[..., None]
         normals = unit * active[..., None]
-        offsets = cons.min_separation_m + np.einsum("nki,nki->nk", unit, nb)
-        offsets[~active] = -np.inf
+        offsets = np.where(active, cons.min_separation_m + np.einsum("nki,nki->nk", unit, nb), -np.inf)
         return normals, offsets
