@@ -16,9 +16,9 @@ copies of its path offset by NEIGHBOUR_OFFSETS_M, each with its own synthetic do
 in the simulated force) and its own LinGP term and collision half-space in the MPC.
 
 Rows: ``admm`` and ``osqp`` are the Python controller (LinMpcController) with each QP backend;
-``c`` is the exported C step (``lingp fly --backend c``, CLinMpcController: the same checks of
-the inputs in Python, then one C call), built with the host's ``cc`` (skipped with a line when
-there is none). Its "x LQR" is against the Python LQR step of the same run.
+``c`` is the exported C step (``lingp fly --backend c``, CLinMpcController: the inputs'
+shapes checked in Python, copied to float32, then the C calls), built with the host's ``cc``
+(skipped with a line when there is none). Its "x LQR" is against the Python LQR step of the same run.
 
 Usage:  .venv/bin/python bench/bench_control.py [--horizons 10 20 30] [--steps 800]
 """

@@ -3,9 +3,10 @@
 :class:`CLinMpcController` has the interface of
 :class:`~lingp_mpc_ros.control.controller.LinMpcController` (``step`` -> ControlResult,
 ``problem``, ``params``, ``horizon``, ``reset``), so the closed loop flies it unchanged
-(``lingp fly --backend c``). The inputs are checked and turned into the C step's arrays by the
-same helpers the Python controller uses; everything after that (LinGP affine terms, half-spaces,
-ADMM, fallback, clamping) runs in C.
+(``lingp fly --backend c``). Float arrays of the closed loop's shapes go straight into the C
+step's buffers (the reference through the Python controller's own map); NaN and inf are refused
+by C and then named by the Python controller's checks, which also handle any other argument.
+Everything after that (LinGP affine terms, half-spaces, ADMM, fallback, clamping) runs in C.
 """
 
 from __future__ import annotations
