@@ -189,10 +189,16 @@ class MpcProblem:
 
     def objective(self, step: StepData, x_pred: np.ndarray, u_n: np.ndarray) -> float:
         """Cost of a predicted trajectory (x_0..x_N (N+1, 12), u (N, 4)), with the 1/2 scaling."""
-        ex = x_pred[1:] - step.x_ref[1:]
+        return self.trajectory_cost(step.x_ref, step.u_ref, x_pred, u_n)
+
+    def trajectory_cost(self, x_ref: np.ndarray, u_ref: np.ndarray, x_pred: np.ndarray, u_n: np.ndarray) -> float:
+        """:meth:`objective` against the references x_ref (N+1, 12), u_ref (N, 4) themselves."""
+        ex = x_pred[1:] - x_ref[1:]
         e_stage, e_end = ex[:-1].ravel(), ex[-1]
-        eu = (u_n - step.u_ref).ravel()
-        return 0.5 * float(e_stage @ (self._q_stage * e_stage) + e_end @ self.q_terminal @ e_end + eu @ (self.rbar_diag * eu))
+        eu = (u_n - u_ref).ravel()
+        # ndarray.dot, not @: for vectors this small matmul's dispatch costs twice the product.
+        return 0.5 * float(e_stage.dot(self._q_stage * e_stage) + e_end.dot(self.q_terminal.dot(e_end))
+                           + eu.dot(self.rbar_diag * eu))
 
     def disturbance_terms(
         self,
@@ -227,7 +233,7 @@ class MpcProblem:
         d = nb[:, :n] - (x0[0:3] + x_ref[:n, 0:3] - x_ref[0, 0:3])
         force = np.einsum("jkc,jrc->kr", d, d_mat)
         force += c_vec
-        return force @ self.g.T
+        return force.dot(self.g.T)
 
     def halfspaces(
         self, predicted_positions_m: np.ndarray, neighbour_positions_m: np.ndarray | None
@@ -250,17 +256,15 @@ class MpcProblem:
         """
         n = self.horizon
         k_nb = 0 if neighbour_positions_m is None else neighbour_positions_m.shape[0]
-        normals = np.zeros((n, k_nb, 3))
-        offsets = np.full((n, k_nb), -np.inf)
         if k_nb == 0:
-            return normals, offsets
+            return np.zeros((n, 0, 3)), np.zeros((n, 0))
         nb = np.swapaxes(neighbour_positions_m[:, 1 : n + 1], 0, 1)  # (N, K, 3)
         rel = predicted_positions_m[:, None, :] - nb
         dist = np.sqrt(np.einsum("nki,nki->nk", rel, rel))
         cons = self.params.constraints
         active = dist < cons.collision_activation_m
         if not active.any():
-            return normals, offsets
+            return np.zeros((n, k_nb, 3)), np.full((n, k_nb), -np.inf)
         # Coincident predictions give no direction; separate vertically (the swap's geometry).
         degenerate = dist < 1e-9
         if degenerate.any():
@@ -268,6 +272,5 @@ class MpcProblem:
             dist[degenerate] = 1.0
         unit = rel / dist[..., None]
         normals = unit * active[..., None]
-        offsets = cons.min_separation_m + np.einsum("nki,nki->nk", unit, nb)
-        offsets[~active] = -np.inf
+        offsets = np.where(active, cons.min_separation_m + np.einsum("nki,nki->nk", unit, nb), -np.inf)
         return normals, offsets
