@@ -46,6 +46,24 @@ def find_compiler() -> str | None:
     return shutil.which("cc")
 
 
+def compile_shared_library(source: Path, flags: Sequence[str], out_path: Path) -> Path:
+    """Compile ``source`` with ``cc <flags> -fPIC -shared -o out_path ... -lm``, uncached.
+
+    Raises
+    ------
+    BuildError
+        No ``cc`` on PATH, or the compilation failed (the compiler's messages are in the error).
+    """
+    cc = find_compiler()
+    if cc is None:
+        raise BuildError("no C compiler: `cc` is not on PATH (install gcc)")
+    cmd = [cc, *flags, "-fPIC", "-shared", "-o", str(out_path), str(source), "-lm"]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise BuildError(f"building {source} failed ({' '.join(cmd)}):\n{proc.stderr.strip()}")
+    return Path(out_path)
+
+
 def cached_shared_library(source: Path, flags: Sequence[str], name: str | None = None) -> Path:
     """Path of ``source`` compiled with ``cc <flags> -fPIC -shared ... -lm``, built now if not cached.
 
@@ -78,10 +96,7 @@ def cached_shared_library(source: Path, flags: Sequence[str], name: str | None =
     fd, tmp = tempfile.mkstemp(prefix=f".{out.stem}-", suffix=".so", dir=directory)
     os.close(fd)
     try:
-        cmd = [cc, *flags, "-fPIC", "-shared", "-o", tmp, str(source), "-lm"]
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        if proc.returncode != 0:
-            raise BuildError(f"building {source} failed ({' '.join(cmd)}):\n{proc.stderr.strip()}")
+        compile_shared_library(source, flags, Path(tmp))
         os.replace(tmp, out)
     finally:
         if os.path.exists(tmp):

@@ -13,13 +13,13 @@ from __future__ import annotations
 
 import ctypes
 import shutil
-import subprocess
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
+from lingp_mpc_ros.cbuild import compile_shared_library
 from lingp_mpc_ros.control.controller import ControlResult
 from lingp_mpc_ros.control.mpc_params import MpcParams, load_mpc_params
 from lingp_mpc_ros.control.problem import MpcProblem, checked_lingp, checked_step_inputs
@@ -31,7 +31,7 @@ from lingp_mpc_ros.onchip.onchip_params import OnchipParams, load_onchip_params
 
 #: Host compiler flags: the C99 the target gets, warnings as errors so that a generator change
 #: that breaks portability fails here first.
-HOST_CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-fPIC", "-shared")
+HOST_CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic")
 
 _ERRORS = {-1: "an input is not finite", -2: "more neighbours or LinGP terms than K_MAX",
            -3: "LinGP D terms given but not one per neighbour"}
@@ -48,12 +48,7 @@ def require_tool(name: str, package: str) -> str:
 
 def build_host_library(src_dir: Path, out_path: Path) -> Path:
     """Compile the exported sources in ``src_dir`` into the shared library ``out_path``."""
-    cc = require_tool("cc", "gcc")
-    cmd = [cc, *HOST_CFLAGS, "-o", str(out_path), str(Path(src_dir) / "lingp_mpc.c"), "-lm"]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise ParameterError(f"host build failed ({' '.join(cmd)}):\n{proc.stderr.strip()}")
-    return out_path
+    return compile_shared_library(Path(src_dir) / "lingp_mpc.c", HOST_CFLAGS, out_path)
 
 
 class _Status(ctypes.Structure):
