@@ -15,12 +15,15 @@ import hashlib
 import importlib
 import json
 import os
+import time
 from pathlib import Path
 from typing import Optional, Sequence
 
 from lingp_mpc_ros.errors import ParameterError
 
 RESULT_FILE = "result.json"
+#: Beside the result: what the cell cost where it ran (never read back into a result).
+TIMING_FILE = "timing.json"
 
 
 def _canonical(obj) -> str:
@@ -93,16 +96,23 @@ def execute_cell(fn: str, config: dict, key: str, out_dir: str) -> dict:
     """Run one cell unless its result is on disk; write ``result.json`` last; return the result.
 
     Runs in the worker process: the cell function is imported there, so every worker makes its
-    own simulator connection.
+    own simulator connection. ``timing.json`` beside it records the cell's wall time, its own
+    CPU time (this thread's) and its process's CPU time over the cell (Dask's threads included),
+    in s, and the worker's pid.
     """
     done = cached_result(Path(out_dir), key)
     if done is not None:
         return done
+    start = (time.time(), time.perf_counter(), time.thread_time(), time.process_time())
     module, _, name = fn.partition(":")
     func = getattr(importlib.import_module(module), name)
     folder = cell_folder(Path(out_dir), key)
     folder.mkdir(parents=True, exist_ok=True)
     result = func(config, folder, Path(out_dir))
+    timing = {"start_unix_s": start[0], "wall_s": time.perf_counter() - start[1],
+              "cpu_s": time.thread_time() - start[2], "process_cpu_s": time.process_time() - start[3],
+              "pid": os.getpid()}
+    _write_atomically(folder / TIMING_FILE, json.dumps(timing, indent=1, sort_keys=True))
     _write_atomically(folder / RESULT_FILE, json.dumps(result, indent=1, sort_keys=True))
     return result
 

@@ -41,7 +41,18 @@ def test_a_finished_cell_is_read_back_not_run_again(tmp_path):
     folder = cell_folder(tmp_path, cell.key)
     assert json.loads((folder / "result.json").read_text()) == first
     assert (folder / "artefact.txt").read_text() == "3"
-    assert sorted(p.name for p in folder.iterdir()) == ["artefact.txt", "result.json"]  # no temporary left
+    assert sorted(p.name for p in folder.iterdir()) == ["artefact.txt", "result.json", "timing.json"]  # no temporary
+
+
+def test_a_cell_records_its_wall_and_cpu_time(tmp_path):
+    cell = Cell(FN, {"i": 1, "sleep_s": 0.3}, "sq")
+    result = execute_cell(cell.fn, cell.config, cell.key, str(tmp_path))
+    timing = json.loads((cell_folder(tmp_path, cell.key) / "timing.json").read_text())
+    assert timing["pid"] == result["pid"]
+    assert timing["wall_s"] >= 0.3  # it slept that long
+    # Sleeping costs no CPU: the cell's own CPU is well below its wall time (0.2 s of margin for
+    # the import and the file writes on a loaded machine) and within its process's.
+    assert 0.0 <= timing["cpu_s"] <= timing["process_cpu_s"] + 1e-3 and timing["cpu_s"] < timing["wall_s"] - 0.1
 
 
 def test_a_bad_worker_count_is_named(capsys):
