@@ -18,7 +18,11 @@ WORKER_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THRE
 #: running cell's stack at 100 Hz, no work stealing (one thread per worker, one cell at a time),
 #: slower health and memory checks; and one cell per worker at a time (Dask's default sends a
 #: second one ahead), so a queued cell waits at the scheduler, where a higher-priority cell that
-#: becomes ready can still go first.
+#: becomes ready can still go first. No ``MALLOC_TRIM_THRESHOLD_=65536`` in the workers' environment
+#: (Dask's default, which hands freed memory back to the OS at once and so fixes glibc's mmap
+#: threshold: every numpy temporary over 128 kB is mapped and faulted in afresh): an MPC-FullGP
+#: flight took 12x the page faults and 1.2 s more CPU of its 6.6 s with it, in a worker as in a
+#: plain process; a cell's CPU in a worker is now that of the same cell in one process.
 LOCAL_CLUSTER_CONFIG = {
     "distributed.worker.profile.enabled": False,
     "distributed.scheduler.work-stealing": False,
@@ -26,6 +30,7 @@ LOCAL_CLUSTER_CONFIG = {
     "distributed.admin.tick.interval": "500ms",
     "distributed.admin.system-monitor.interval": "5s",
     "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None,
 }
 
 
