@@ -19,7 +19,8 @@ def square_cell(config: dict, folder: Path, out_dir: Path) -> dict:
     """``i`` -> ``i**2``; with ``kill`` the first call SIGKILLs its own (worker) process, with
     ``interrupt`` the first call raises KeyboardInterrupt (a Ctrl-C in the cell). ``sleep_s``:
     sleeps that long first (a slow cell that costs no CPU); ``read``: the key of a cell whose
-    artefact is added to the result as ``read_i`` (it fails when that cell has not finished)."""
+    artefact is added to the result as ``read_i`` (it fails when that cell has not finished);
+    ``env``: the result's ``env`` holds these environment variables of the process that ran it."""
     once = Path(out_dir) / f"fault-{config['i']}"
     if (config.get("kill") or config.get("interrupt")) and not once.exists():
         once.touch()
@@ -32,6 +33,8 @@ def square_cell(config: dict, folder: Path, out_dir: Path) -> dict:
     result = {"i": config["i"], "square": config["i"] ** 2, "pid": os.getpid()}
     if config.get("read"):
         result["read_i"] = int((Path(out_dir) / "cells" / config["read"] / "artefact.txt").read_text())
+    if config.get("env"):
+        result["env"] = {name: os.environ.get(name) for name in config["env"]}
     return result
 
 

@@ -15,6 +15,7 @@ from lingp_mpc_ros.sweep import Cell, SweepOptions, run_sweep
 from tests.sweep.synthetic_cells import calls
 
 FN = "tests.sweep.synthetic_cells:square_cell"
+ENV = ["OPENBLAS_NUM_THREADS", "MALLOC_TRIM_THRESHOLD_"]
 
 
 def _grid(n: int, **fault) -> list[Cell]:
@@ -28,12 +29,16 @@ def _on_disk(out):
 def test_a_killed_worker_loses_and_duplicates_nothing(tmp_path):
     cells = _grid(3, kill=True)
     # Cells 3-5 read the artefact of cell 2, the one that kills its worker: they wait for its rerun.
-    cells += [Cell(FN, {"i": i, "read": cells[2].key}, f"sq{i}", needs=(cells[2].key,)) for i in range(3, 6)]
+    cells += [Cell(FN, {"i": i, "read": cells[2].key, "env": ENV}, f"sq{i}", needs=(cells[2].key,)) for i in range(3, 6)]
     results = run_sweep(cells, tmp_path, SweepOptions(workers=2))
     assert (tmp_path / "fault-2").exists()  # cell 2 did kill the worker it first ran on
     assert sorted(results) == sorted(c.key for c in cells)
     assert [results[c.key]["square"] for c in cells] == [i * i for i in range(6)]
     assert [results[c.key]["read_i"] for c in cells[3:]] == [2, 2, 2]
+    # The workers' environment (options.WORKER_ENV, LOCAL_CLUSTER_CONFIG), the rerun's worker too:
+    # one BLAS thread, and no malloc trim threshold (Dask's default one costs a flight ~18% CPU).
+    assert all(results[c.key]["env"] == {"OPENBLAS_NUM_THREADS": "1", "MALLOC_TRIM_THRESHOLD_": None}
+               for c in cells[3:])
     assert _on_disk(tmp_path) == list(range(6))  # every cell exactly once
     assert calls(tmp_path) == list(range(6))  # and completed exactly once
     assert not list((tmp_path / "cells").glob("*/.*.tmp"))
