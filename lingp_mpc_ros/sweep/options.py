@@ -21,8 +21,8 @@ WORKER_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THRE
 #: becomes ready can still go first. No ``MALLOC_TRIM_THRESHOLD_=65536`` in the workers' environment
 #: (Dask's default, which hands freed memory back to the OS at once and so fixes glibc's mmap
 #: threshold: every numpy temporary over 128 kB is mapped and faulted in afresh): an MPC-FullGP
-#: flight took 12x the page faults and 1.2 s more CPU of its 6.6 s with it, in a worker as in a
-#: plain process; a cell's CPU in a worker is now that of the same cell in one process.
+#: flight took 12x the page faults and 8.1 s of CPU instead of 6.7 with it in a plain process, and
+#: 7.4 s in a worker against 6.5 s in the main process; without it 6.1 s in both (README, sweeps).
 LOCAL_CLUSTER_CONFIG = {
     "distributed.worker.profile.enabled": False,
     "distributed.scheduler.work-stealing": False,

@@ -36,7 +36,7 @@ def test_a_killed_worker_loses_and_duplicates_nothing(tmp_path):
     assert [results[c.key]["square"] for c in cells] == [i * i for i in range(6)]
     assert [results[c.key]["read_i"] for c in cells[3:]] == [2, 2, 2]
     # The workers' environment (options.WORKER_ENV, LOCAL_CLUSTER_CONFIG), the rerun's worker too:
-    # one BLAS thread, and no malloc trim threshold (Dask's default one costs a flight ~18% CPU).
+    # one BLAS thread, and no malloc trim threshold (Dask's default one costs a flight ~20% CPU).
     assert all(results[c.key]["env"] == {"OPENBLAS_NUM_THREADS": "1", "MALLOC_TRIM_THRESHOLD_": None}
                for c in cells[3:])
     assert _on_disk(tmp_path) == list(range(6))  # every cell exactly once
