@@ -46,6 +46,13 @@ def find_compiler() -> str | None:
     return shutil.which("cc")
 
 
+def _require_compiler() -> str:
+    cc = find_compiler()
+    if cc is None:
+        raise BuildError("no C compiler: `cc` is not on PATH (install gcc)")
+    return cc
+
+
 def compile_shared_library(source: Path, flags: Sequence[str], out_path: Path) -> Path:
     """Compile ``source`` with ``cc <flags> -fPIC -shared -o out_path ... -lm``, uncached.
 
@@ -54,9 +61,7 @@ def compile_shared_library(source: Path, flags: Sequence[str], out_path: Path) -
     BuildError
         No ``cc`` on PATH, or the compilation failed (the compiler's messages are in the error).
     """
-    cc = find_compiler()
-    if cc is None:
-        raise BuildError("no C compiler: `cc` is not on PATH (install gcc)")
+    cc = _require_compiler()
     cmd = [cc, *flags, "-fPIC", "-shared", "-o", str(out_path), str(source), "-lm"]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
@@ -81,9 +86,7 @@ def cached_shared_library(source: Path, flags: Sequence[str], name: str | None =
     BuildError
         No ``cc`` on PATH, or the compilation failed (the compiler's messages are in the error).
     """
-    cc = find_compiler()
-    if cc is None:
-        raise BuildError("no C compiler: `cc` is not on PATH (install gcc)")
+    cc = _require_compiler()
     source = Path(source)
     text = source.read_bytes()
     key = hashlib.sha256(b"\0".join([text, " ".join(flags).encode(), os.path.realpath(cc).encode(),
