@@ -426,9 +426,9 @@ class SwarmSim:
         return truth, (SwarmState(names, t, ep, eq, ev, ew) if noisy else truth), force
 
     def _make_estimate(self, truth: SwarmState) -> SwarmState:
-        e = self.config.onboard_estimate
-        if not (e.position_std_m or e.velocity_std_mps or e.attitude_std_rad or e.rate_std_radps):
+        if not self._est_noisy:
             return truth
+        e = self.config.onboard_estimate
         noise, rotate = self._est_noise.next()
         quat = truth.quaternion_xyzw
         if rotate is not None:
