@@ -36,7 +36,7 @@ def traded_off_gains(fitted: FittedEffect, data: GapData, min_z: float, max_infl
     because it is small. A gain on its own column (a bias's x against its z) is never traded off.
     """
     g = np.abs(np.asarray(fitted.gains, dtype=float))
-    s = np.asarray(fitted.gain_std if fitted.gain_std is not None else fitted.std[len(fitted.shape):], dtype=float)
+    s = fitted.gain_errors()
     with np.errstate(divide="ignore", invalid="ignore"):
         undetermined = np.nan_to_num(g / s, nan=0.0) < min_z
     if g.size < 2 or not undetermined.any():
@@ -77,7 +77,7 @@ class _WithoutGains(CandidateEffect):
         n_shape, n_gain = len(fit.shape), len(self.effect.gain_names)
         gains, gain_std = np.zeros(n_gain), np.zeros(n_gain)
         gains[self.keep] = fit.gains
-        gain_std[self.keep] = fit.gain_std if fit.gain_std is not None else fit.std[n_shape:]
+        gain_std[self.keep] = fit.gain_errors()
         std = np.concatenate([np.asarray(fit.std[:n_shape], dtype=float), np.zeros(n_gain)])
         std[n_shape + self.keep] = fit.std[n_shape:]
         return FittedEffect(self.effect, fit.shape, gains, std, fit.constants, gain_std)

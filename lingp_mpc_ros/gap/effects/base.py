@@ -89,10 +89,14 @@ class FittedEffect:
         names = self.effect.shape_names + self.effect.gain_names
         return {n: float(v) for n, v in zip(names, self.std)}
 
+    def gain_errors(self) -> np.ndarray:
+        """(G,) standard errors of the gains: at the fitted shape if known, else the joint fit's."""
+        return np.asarray(self.gain_std if self.gain_std is not None else self.std[len(self.shape):], dtype=float)
+
     def gain_z(self) -> float:
         """Largest |gain| / its standard error at the fitted shape: how far the effect is from absent."""
         g = np.asarray(self.gains, dtype=float)
-        s = np.asarray(self.gain_std if self.gain_std is not None else self.std[len(self.shape):], dtype=float)
+        s = self.gain_errors()
         with np.errstate(divide="ignore", invalid="ignore"):
             z = np.abs(g) / np.where(s > 0, s, np.nan)
         return float(np.nanmax(z)) if np.any(np.isfinite(z)) else 0.0
